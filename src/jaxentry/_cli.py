@@ -1,0 +1,43 @@
+"""The ``jaxentry`` command line: a thin layer over the library, no physics here.
+
+Each subcommand lives in its own ``_cli_<name>.py`` module exposing ``register(subparsers)``,
+which adds an argparse parser whose default ``func`` runs the command and returns an exit code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import _cli_paper
+
+_COMMANDS = [_cli_paper.register]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="jaxentry",
+        description="Differentiable planar atmospheric entry: exact and series solutions.",
+    )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"jaxentry {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for register in _COMMANDS:
+        register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``jaxentry`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as exc:  # bad input: a clear message, no traceback
+        print(f"jaxentry {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

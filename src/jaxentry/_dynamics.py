@@ -1,0 +1,79 @@
+"""The equations of motion. No other module writes a vector field.
+
+All in the paper's dimensionless variables (see ``_problem.py``):
+
+* :func:`time_vector_field` -- equations (2a), (2b), (3) in time, with downrange and the
+  heating integral; ``equations="reduced"`` drops r against 1 in the gravity and
+  centrifugal terms (the time form of (5a), (5b)).
+* :func:`log_density_vector_field` -- the same equations with s = log(rho / rho_e) as the
+  independent variable for an exponential atmosphere: (7a), (7b) for ``"reduced"``, and
+  (4a), (4b) with 1 + r = 1 + r_e - eps * s for ``"full"``. Here theta (measured below the
+  horizontal) enters through c = cos(theta), as in the paper.
+
+Time-form state: y = (r, v, gamma, phi, w) -- altitude, speed, flight-path angle
+(negative below the horizontal), downrange angle, and w = integral of sqrt(rho) v^3 dt
+(Sutton-Graves heat load up to a constant).
+Log-density-form state: y = (v, c, t, phi, w).
+"""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._problem import EntryProblem
+
+__all__ = ["time_vector_field", "log_density_vector_field", "EQUATIONS"]
+
+EQUATIONS = ("full", "reduced")
+
+
+def check_equations(equations: str) -> None:
+    if equations not in EQUATIONS:
+        raise ValueError(f"equations must be one of {EQUATIONS}; got {equations!r}")
+
+
+def time_vector_field(
+    t: Float[Array, ""], y: Float[Array, "5"], problem: EntryProblem, equations: str = "full"
+) -> Float[Array, "5"]:
+    """d/dt of (r, v, gamma, phi, w), dimensionless: equations (2a), (2b), (3)."""
+    r, v, gamma, _, _ = y
+    rho = problem.rho(r)
+    cl, cd = problem.coefficients(v, rho, r, t, gamma)
+    one_r = 1.0 + r if equations == "full" else jnp.ones_like(r)
+    sg, cg = jnp.sin(gamma), jnp.cos(gamma)
+    dr = v * sg
+    dv = -0.5 * cd * rho * v**2 - sg / one_r**2
+    dgamma = (0.5 * cl * rho * v**2 - cg / one_r**2 + v**2 * cg / one_r) / v
+    dphi = v * cg / one_r
+    dw = jnp.sqrt(rho) * v**3
+    return jnp.stack([dr, dv, dgamma, dphi, dw])
+
+
+def log_density_vector_field(
+    s: Float[Array, ""],
+    y: Float[Array, "5"],
+    eps: Float[Array, ""],
+    problem: EntryProblem,
+    equations: str = "reduced",
+) -> Float[Array, "5"]:
+    """d/ds of (v, c, t, phi, w) with s = log(rho / rho_e): (7a), (7b) or (4a), (4b).
+
+    Every component carries the factor eps, which is what makes the series in eps work.
+    ``eps`` is an argument (not read from the problem) so that the series can expand in it.
+    """
+    v, c, _, _, _ = y
+    rho = problem.rho_entry * jnp.exp(s)
+    r = problem.r_entry - eps * s
+    sin_theta = jnp.sqrt(1.0 - c**2)
+    cl, cd = problem.coefficients(v, rho, r, jnp.nan, -jnp.arctan2(sin_theta, c))
+    one_r = 1.0 + r if equations == "full" else jnp.ones_like(r)
+    # dv^2/ds = eps [2/(1+r)^2 - C_D rho v^2 / sin(theta)]
+    dv = eps * (2.0 / one_r**2 - cd * rho * v**2 / sin_theta) / (2.0 * v)
+    # dc/ds = eps [C_L rho / 2 - c / (v^2 (1+r)^2) + c / (1+r)]
+    dc = eps * (0.5 * cl * rho - c / (v**2 * one_r**2) + c / one_r)
+    # dt/ds = dt/dr * dr/ds = (-1 / (v sin)) * (-eps)
+    dt = eps / (v * sin_theta)
+    dphi = eps * c / (sin_theta * one_r)
+    dw = eps * jnp.sqrt(rho) * v**2 / sin_theta
+    return jnp.stack([dv, dc, dt, dphi, dw])

@@ -1,0 +1,385 @@
+"""The exact solver: equations (2a), (2b), (3) integrated in time with diffrax.
+
+Outputs at requested altitudes are found as root-found terminating events, one segment
+per altitude (a ``lax.scan`` of ``diffeqsolve`` calls), so each is the **first** crossing,
+found on the solver's own interpolant to the root finder's tolerance. Terminating events
+(skip-out, floor, minimum speed) end a trajectory with its own status; nothing else in a
+batch is affected.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+from jaxtyping import Array, ArrayLike, Float
+
+from ._dynamics import check_equations, time_vector_field
+from ._planet import Planet
+from ._problem import EntryProblem
+from ._state import EntryState
+from ._status import Status
+from ._trajectory import Trajectory
+from ._validate import as_float, check_finite, check_positive, check_range, concrete_array
+from ._vehicle import Vehicle
+
+__all__ = ["solve_exact", "ExactOptions"]
+
+_RUNNING = -1
+
+
+class ExactOptions(eqx.Module):
+    """Static solver options (hashable; changing them recompiles)."""
+
+    solver: diffrax.AbstractSolver = eqx.field(static=True)
+    rtol: float = eqx.field(static=True)
+    atol: float = eqx.field(static=True)
+    max_steps: int = eqx.field(static=True)
+    adjoint: diffrax.AbstractAdjoint = eqx.field(static=True)
+    equations: str = eqx.field(static=True)
+    dtmax: float | None = eqx.field(static=True)
+    dtmin: float = eqx.field(static=True)
+    n_dense: int | None = eqx.field(static=True)
+
+
+def solve_exact(
+    planet: Planet,
+    vehicle: Vehicle,
+    entry: EntryState,
+    *,
+    altitudes: Float[ArrayLike, " n"] | None = None,
+    times: Float[ArrayLike, " m"] | None = None,
+    dense: int | None = None,
+    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    skip_altitude: Float[ArrayLike, ""] | None = None,
+    min_speed: Float[ArrayLike, ""] | None = None,
+    max_time: Float[ArrayLike, ""] | None = None,
+    equations: str = "full",
+    solver: diffrax.AbstractSolver | None = None,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    max_steps: int = 16384,
+    dtmax: float | None = None,
+    adjoint: diffrax.AbstractAdjoint | None = None,
+) -> Trajectory:
+    """Integrate the full planar entry equations (2a), (2b), (3) from ``entry``.
+
+    Arguments:
+        planet, vehicle, entry: the problem, in the user's consistent units.
+        altitudes: output altitudes [length], strictly descending, at most the entry
+            altitude and above ``floor_altitude``. Each output is the state at the
+            altitude's first crossing, found exactly (root-found event). The solve stops
+            at the lowest one.
+        times: output times since entry [time], strictly increasing, >= 0.
+        dense: if given, also return this many points evenly spaced in time from entry to
+            the end of the solve (for plots). Points are ordered: altitudes, times, dense.
+        floor_altitude: terminate at this altitude [length] (default: the ground).
+        skip_altitude: terminate when climbing through this altitude [length] (default:
+            the entry altitude): a skip-out.
+        min_speed: terminate below this speed [length/time] (default: 1e-3 of circular).
+        max_time: time limit [time] (default: 20 T, T = sqrt(R^3/mu)).
+        equations: ``"full"`` (with the 1 + r terms, as the paper's exact columns) or
+            ``"reduced"`` (r dropped against 1: the time form of (5a), (5b)).
+        solver: a diffrax solver (default ``diffrax.Tsit5()``).
+        rtol, atol: tolerances of the PID step-size controller (dimensionless states).
+        max_steps: step budget per altitude segment.
+        dtmax: largest step (dimensionless time); bound it where trajectories graze,
+            since events are checked at step ends.
+        adjoint: ``diffrax.RecursiveCheckpointAdjoint()`` (default; reverse mode) or
+            ``diffrax.ForwardMode()`` (for ``jax.jacfwd`` / ``jax.jvp``).
+
+    Returns:
+        A :class:`~jaxentry.Trajectory` in the user's units. Outputs that were not
+        reached are NaN with ``reached`` False, and ``status`` says why.
+
+    Raises:
+        ValueError: for bad concrete input, naming the argument and its allowed range.
+        Traced (batched) bad input gives ``Status.INVALID_INPUT`` instead.
+    """
+    check_equations(equations)
+    if altitudes is None and times is None and dense is None:
+        raise ValueError("give at least one of altitudes, times or dense")
+    _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude)
+    if dense is not None and (not isinstance(dense, int) or dense < 2):
+        raise ValueError(f"dense must be an int >= 2; got {dense!r}")
+    opts = ExactOptions(
+        solver=diffrax.Tsit5() if solver is None else solver,
+        rtol=float(rtol),
+        atol=float(atol),
+        max_steps=int(max_steps),
+        adjoint=diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint,
+        equations=equations,
+        dtmax=None if dtmax is None else float(dtmax),
+        dtmin=1e-11,
+        n_dense=dense,
+    )
+    problem = EntryProblem(planet, vehicle, entry)
+    alts = None if altitudes is None else as_float(altitudes)
+    ts = None if times is None else as_float(times)
+    skip = entry.altitude if skip_altitude is None else as_float(skip_altitude)
+    vmin = 1e-3 * planet.circular_speed if min_speed is None else as_float(min_speed)
+    tmax = 20.0 * planet.time_scale if max_time is None else as_float(max_time)
+    return _solve(problem, alts, ts, as_float(floor_altitude), skip, vmin, tmax, opts)
+
+
+def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude):
+    check_positive("entry.speed", entry.speed, unit="(length/time)")
+    check_range("entry.altitude", entry.altitude, 0.0, np.inf)
+    check_finite("entry.flight_path_angle", entry.flight_path_angle)
+    check_range("entry.flight_path_angle", entry.flight_path_angle, -np.pi / 2, np.pi / 2)
+    check_positive("vehicle.area_over_mass", vehicle.area_over_mass, unit="(length^2/mass)")
+    floor = concrete_array(floor_altitude)
+    check_range("floor_altitude", floor_altitude, 0.0, np.inf)
+    h_e = concrete_array(entry.altitude)
+    if altitudes is not None:
+        a = concrete_array(altitudes)
+        if a is not None:
+            if a.ndim != 1 or a.size == 0:
+                raise ValueError(f"altitudes must be a non-empty 1-D array; got shape {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError("altitudes must be finite")
+            if a.size > 1 and not np.all(np.diff(a) < 0):
+                raise ValueError("altitudes must be strictly descending (highest first)")
+            if h_e is not None and h_e.ndim == 0 and a[0] > h_e:
+                raise ValueError(
+                    f"altitudes must lie in (floor_altitude, entry.altitude] = "
+                    f"({floor}, {h_e}]; got a highest altitude of {a[0]}"
+                )
+            if floor is not None and a[-1] <= floor:
+                raise ValueError(f"altitudes must lie above floor_altitude = {floor}; got {a[-1]}")
+    if times is not None:
+        t = concrete_array(times)
+        if t is not None:
+            if t.ndim != 1 or t.size == 0:
+                raise ValueError(f"times must be a non-empty 1-D array; got shape {t.shape}")
+            if not np.all(np.isfinite(t)) or np.any(t < 0):
+                raise ValueError("times must be finite and >= 0")
+            if t.size > 1 and not np.all(np.diff(t) > 0):
+                raise ValueError("times must be strictly increasing")
+
+
+def _input_ok(problem: EntryProblem, alts, ts, floor):
+    e = problem.entry
+    ok = jnp.isfinite(e.speed) & (e.speed > 0)
+    ok &= jnp.isfinite(e.altitude) & (e.altitude >= 0) & (e.altitude > floor)
+    ok &= jnp.isfinite(e.flight_path_angle) & (jnp.abs(e.flight_path_angle) <= jnp.pi / 2)
+    ok &= jnp.isfinite(problem.vehicle.area_over_mass) & (problem.vehicle.area_over_mass > 0)
+    if alts is not None:
+        ok &= jnp.all(jnp.isfinite(alts)) & (alts[0] <= e.altitude) & (alts[-1] > floor)
+        if alts.shape[0] > 1:
+            ok &= jnp.all(jnp.diff(alts) < 0)
+    if ts is not None:
+        ok &= jnp.all(jnp.isfinite(ts)) & jnp.all(ts >= 0)
+        if ts.shape[0] > 1:
+            ok &= jnp.all(jnp.diff(ts) > 0)
+    return ok
+
+
+def _sanitise(problem: EntryProblem, ok):
+    """Replace the entry state of invalid inputs by a benign one (it is never integrated)."""
+    e = problem.entry
+    safe = EntryState(
+        jnp.where(ok, e.altitude, 1.0),
+        jnp.where(ok, e.speed, 1.0),
+        jnp.where(ok, e.flight_path_angle, -0.1),
+    )
+    am = jnp.where(ok, problem.vehicle.area_over_mass, 1.0)
+    problem = eqx.tree_at(lambda p: p.entry, problem, safe)
+    return eqx.tree_at(lambda p: p.vehicle.area_over_mass, problem, am)
+
+
+class _EventArgs(eqx.Module):
+    problem: EntryProblem
+    r_target: Array
+    r_floor: Array
+    r_skip: Array
+    v_min: Array
+
+
+def _cond_target(t, y, args, **kwargs):
+    return y[0] - args.r_target
+
+
+def _cond_floor(t, y, args, **kwargs):
+    return y[0] - args.r_floor
+
+
+def _cond_skip(t, y, args, **kwargs):
+    return y[0] - args.r_skip
+
+
+def _cond_speed(t, y, args, **kwargs):
+    return y[1] - args.v_min
+
+
+_EVENT = diffrax.Event(
+    [_cond_target, _cond_floor, _cond_skip, _cond_speed],
+    root_finder=optx.Newton(rtol=1e-12, atol=1e-14),
+    direction=[False, False, True, False],
+)
+_EVENT_STATUS = (_RUNNING, Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)
+
+
+def _integrate(args: _EventArgs, t0, t1, y0, opts: ExactOptions, ts=None):
+    """One diffeqsolve; returns (solution, saved ts, saved ys, final t, final y)."""
+
+    def vf(t, y, a):
+        return time_vector_field(t, y, a.problem, opts.equations)
+
+    controller = diffrax.PIDController(
+        rtol=opts.rtol, atol=opts.atol, dtmin=opts.dtmin, force_dtmin=False, dtmax=opts.dtmax
+    )
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(vf),
+        opts.solver,
+        t0=t0,
+        t1=t1,
+        dt0=None,
+        y0=y0,
+        args=args,
+        saveat=diffrax.SaveAt(t1=True)
+        if ts is None
+        else diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts), diffrax.SubSaveAt(t1=True)]),
+        stepsize_controller=controller,
+        event=_EVENT,
+        max_steps=opts.max_steps,
+        adjoint=opts.adjoint,
+        throw=False,
+    )
+    if ts is None:
+        return sol, None, None, sol.ts[-1], sol.ys[-1]
+    return sol, sol.ts[0], sol.ys[0], sol.ts[1][-1], sol.ys[1][-1]
+
+
+def _end_status(sol, y):
+    """Status of a segment's end: _RUNNING if the target was hit, else why it stopped."""
+    mask = sol.event_mask
+    status = jnp.asarray(_RUNNING)
+    for m, code in zip(mask[::-1], _EVENT_STATUS[::-1], strict=True):
+        status = jnp.where(m, code, status)
+    any_event = mask[0] | mask[1] | mask[2] | mask[3]
+    res = sol.result
+    failed = (res != diffrax.RESULTS.successful) & (res != diffrax.RESULTS.event_occurred)
+    status = jnp.where(any_event, status, Status.TIME_LIMIT)
+    status = jnp.where(res == diffrax.RESULTS.max_steps_reached, Status.MAX_STEPS, status)
+    other = failed & (res != diffrax.RESULTS.max_steps_reached)
+    status = jnp.where(other, Status.SOLVER_FAILED, status)
+    status = jnp.where(jnp.all(jnp.isfinite(y)), status, Status.NONFINITE)
+    return status
+
+
+@eqx.filter_jit
+def _solve(problem, alts, ts, floor, skip, vmin, tmax, opts: ExactOptions) -> Trajectory:
+    ok = _input_ok(problem, alts, ts, floor)
+    problem = _sanitise(problem, ok)
+    nd = problem
+    y0 = jnp.stack(
+        [
+            nd.r_entry,
+            nd.v_entry,
+            problem.entry.flight_path_angle,
+            jnp.zeros_like(nd.r_entry),
+            jnp.zeros_like(nd.r_entry),
+        ]
+    )
+    t_max = jnp.where(ok, nd.t_of_time(tmax), 0.0)
+    args = _EventArgs(
+        problem,
+        jnp.asarray(-jnp.inf),
+        nd.r_of_altitude(floor),
+        nd.r_of_altitude(skip),
+        nd.v_of_speed(vmin),
+    )
+    status0 = jnp.where(ok, _RUNNING, Status.INVALID_INPUT)
+    pieces_y, pieces_t, pieces_ok = [], [], []
+    t_end, y_end, status = jnp.zeros(()), y0, status0
+
+    if alts is not None:
+        r_targets = nd.r_of_altitude(alts)
+
+        def segment(carry, r_target):
+            t, y, st = carry
+            running = st == _RUNNING
+            need = running & (r_target < y[0])
+            t1 = jnp.where(need, t_max, t)
+            a = eqx.tree_at(lambda x: x.r_target, args, r_target)
+            sol, _, _, t_fin, y_fin = _integrate(a, t, t1, y, opts)
+            seg_status = _end_status(sol, y_fin)
+            hit = need & (seg_status == _RUNNING)
+            already = running & ~need  # the target is the entry altitude itself
+            reached = hit | already
+            t_new = jnp.where(need, t_fin, t)
+            y_new = jnp.where(need, y_fin, y)
+            st_new = jnp.where(running & need & ~hit, seg_status, st)
+            out = jnp.where(reached, y_new, jnp.nan)
+            out_t = jnp.where(reached, t_new, jnp.nan)
+            return (t_new, y_new, st_new), (out, out_t, reached)
+
+        (t_end, y_end, status), (ys, tks, rk) = jax.lax.scan(
+            segment, (jnp.zeros(()), y0, status0), r_targets
+        )
+        pieces_y.append(ys)
+        pieces_t.append(tks)
+        pieces_ok.append(rk)
+
+    if ts is not None:
+        tn = nd.t_of_time(ts)
+        t1 = jnp.where(ok, jnp.minimum(tn[-1], t_max), 0.0)
+        tn_c = jnp.minimum(tn, t1)
+        sol, ts_s, ys_s, t_fin, y_fin = _integrate(args, 0.0, t1, y0, opts, ts=tn_c)
+        st = _end_status(sol, y_fin)
+        # outputs after a terminating event are left as inf by diffrax
+        rk = ok & (tn <= t1) & jnp.isfinite(ts_s) & jnp.all(jnp.isfinite(ys_s), axis=-1)
+        beyond = tn[-1] > t_max
+        st = jnp.where((st == Status.TIME_LIMIT) & ~beyond, _RUNNING, st)
+        pieces_y.append(jnp.where(rk[:, None], ys_s, jnp.nan))
+        pieces_t.append(jnp.where(rk, tn, jnp.nan))
+        pieces_ok.append(rk)
+        status = jnp.where(status == _RUNNING, st, status)
+        if alts is None:
+            t_end, y_end = t_fin, y_fin
+
+    if opts.n_dense is not None:
+        if alts is None and ts is None:
+            # run to the end (an event or the time limit) to learn where to stop
+            sol, _, _, t_end, y_end = _integrate(args, 0.0, t_max, y0, opts)
+            st = _end_status(sol, y_end)
+            status = jnp.where(status == _RUNNING, st, status)
+        t_end_safe = jnp.where(jnp.isfinite(t_end), t_end, 0.0)
+        td = jnp.linspace(0.0, 1.0, opts.n_dense) * t_end_safe
+        _, _, ys_d, _, _ = _integrate(args, 0.0, t_end_safe, y0, opts, ts=td)
+        rk = ok & jnp.all(jnp.isfinite(ys_d), axis=-1)
+        pieces_y.append(jnp.where(rk[:, None], ys_d, jnp.nan))
+        pieces_t.append(jnp.where(rk, td, jnp.nan))
+        pieces_ok.append(rk)
+
+    status = jnp.where(status == _RUNNING, Status.REACHED, status)
+    y = jnp.concatenate(pieces_y, axis=0)
+    t = jnp.concatenate(pieces_t, axis=0)
+    reached = jnp.concatenate(pieces_ok, axis=0)
+    y_end = jnp.where(ok, y_end, jnp.nan)
+    t_end = jnp.where(ok, t_end, jnp.nan)
+    return _to_trajectory(problem, y, t, reached, status, y_end, t_end)
+
+
+def _to_trajectory(problem: EntryProblem, y, t, reached, status, y_end, t_end) -> Trajectory:
+    R, T, vc = problem.length_scale, problem.time_scale, problem.speed_scale
+    w_scale = jnp.sqrt(problem.density_scale) * vc**3 * T
+    return Trajectory(
+        altitude=y[..., 0] * R,
+        speed=y[..., 1] * vc,
+        flight_path_angle=y[..., 2],
+        time=t * T,
+        downrange=y[..., 3] * R,
+        heat_integral=y[..., 4] * w_scale,
+        reached=reached,
+        status=jnp.asarray(status, dtype=jnp.int32),
+        final_altitude=y_end[0] * R,
+        final_speed=y_end[1] * vc,
+        final_flight_path_angle=y_end[2],
+        final_time=t_end * T,
+        final_downrange=y_end[3] * R,
+    )

@@ -1,0 +1,51 @@
+"""The planet: a spherical, non-rotating body with an atmosphere."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._validate import as_float, check_positive
+from .atmosphere import AbstractAtmosphere
+
+__all__ = ["Planet"]
+
+
+class Planet(eqx.Module):
+    """A spherical, non-rotating planet in the user's consistent units.
+
+    Arguments:
+        radius: surface radius R [length].
+        mu: gravitational parameter GM [length^3/time^2].
+        atmosphere: density model, :class:`jaxentry.atmosphere.AbstractAtmosphere`.
+        standard_gravity: standard Earth gravity in these units, used for load factors
+            in Earth g (9.80665 m/s^2, 32.174 ft/s^2). Defaults to the SI value.
+        sutton_graves: Sutton-Graves constant k of this atmosphere in these units, so that
+            the stagnation heat rate is ``k * sqrt(rho / nose_radius) * v**3``
+            [mass/time^3]; Earth's is 1.7415e-4 kg^0.5/m in SI.
+    """
+
+    radius: Float[Array, ""] = eqx.field(converter=as_float)
+    mu: Float[Array, ""] = eqx.field(converter=as_float)
+    atmosphere: AbstractAtmosphere
+    standard_gravity: Float[Array, ""] = eqx.field(converter=as_float, default=9.80665)
+    sutton_graves: Float[Array, ""] = eqx.field(converter=as_float, default=1.7415e-4)
+
+    def __check_init__(self):
+        check_positive("radius", self.radius, unit="(length)")
+        check_positive("mu", self.mu, unit="(length^3/time^2)")
+
+    @property
+    def circular_speed(self) -> Float[Array, ""]:
+        """Circular-orbit speed at the surface, sqrt(mu / R) [length/time]."""
+        return jnp.sqrt(self.mu / self.radius)
+
+    @property
+    def time_scale(self) -> Float[Array, ""]:
+        """The paper's time scale T = sqrt(R^3 / mu) [time]."""
+        return jnp.sqrt(self.radius**3 / self.mu)
+
+    def gravity(self, altitude) -> Float[Array, "..."]:
+        """Gravitational acceleration mu / (R + h)^2 [length/time^2] at ``altitude``."""
+        return self.mu / (self.radius + as_float(altitude)) ** 2

@@ -1,0 +1,120 @@
+"""The nondimensionalisation, in one place.
+
+The paper's scales: length R (planet radius), time T = sqrt(R^3 / mu), speed
+v_c = R / T = sqrt(mu / R) (circular speed), density rho = (A/m) R rho_bar, and the small
+parameter eps = H / R (H the density scale height of an exponential atmosphere).
+No other module converts between dimensional and dimensionless quantities.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._planet import Planet
+from ._state import EntryState
+from ._vehicle import Vehicle
+from .aero import FlightCondition
+from .atmosphere import Exponential
+
+__all__ = ["EntryProblem"]
+
+
+class EntryProblem(eqx.Module):
+    """Planet, vehicle and entry state, with the paper's dimensionless view of them.
+
+    Every float is a leaf, so ``jax.vmap`` and ``jax.grad`` see all of them.
+    """
+
+    planet: Planet
+    vehicle: Vehicle
+    entry: EntryState
+
+    # -- scales -------------------------------------------------------------------------
+    @property
+    def length_scale(self) -> Float[Array, ""]:
+        """R [length]."""
+        return self.planet.radius
+
+    @property
+    def time_scale(self) -> Float[Array, ""]:
+        """T = sqrt(R^3 / mu) [time]."""
+        return self.planet.time_scale
+
+    @property
+    def speed_scale(self) -> Float[Array, ""]:
+        """v_c = sqrt(mu / R) [length/time]."""
+        return self.planet.circular_speed
+
+    @property
+    def density_scale(self) -> Float[Array, ""]:
+        """The density whose dimensionless value is 1: 1 / ((A/m) R) [mass/length^3]."""
+        return 1.0 / (self.vehicle.area_over_mass * self.planet.radius)
+
+    @property
+    def eps(self) -> Float[Array, ""]:
+        """eps = H / R for an exponential atmosphere (the series' small parameter)."""
+        atm = self.planet.atmosphere
+        if not isinstance(atm, Exponential):
+            raise ValueError(
+                "planet.atmosphere must be jaxentry.atmosphere.Exponential for the series "
+                f"solution (it expands in eps = H/R); got {type(atm).__name__}"
+            )
+        return atm.scale_height / self.planet.radius
+
+    # -- conversions --------------------------------------------------------------------
+    def r_of_altitude(self, altitude):
+        """Dimensionless altitude r = h / R."""
+        return altitude / self.planet.radius
+
+    def v_of_speed(self, speed):
+        """Dimensionless speed v = speed / v_c."""
+        return speed / self.speed_scale
+
+    def t_of_time(self, time):
+        """Dimensionless time t = time / T."""
+        return time / self.time_scale
+
+    def rho_of_density(self, density):
+        """Dimensionless density rho = (A/m) R rho_bar."""
+        return density / self.density_scale
+
+    @property
+    def r_entry(self):
+        return self.r_of_altitude(self.entry.altitude)
+
+    @property
+    def v_entry(self):
+        return self.v_of_speed(self.entry.speed)
+
+    @property
+    def entry_density(self):
+        """Dimensional density at the entry altitude [mass/length^3]."""
+        return self.planet.atmosphere.density(self.entry.altitude)
+
+    @property
+    def rho_entry(self):
+        """Dimensionless density at entry."""
+        return self.rho_of_density(self.entry_density)
+
+    def rho(self, r):
+        """Dimensionless density at dimensionless altitude r."""
+        return self.rho_of_density(self.planet.atmosphere.density(r * self.planet.radius))
+
+    # -- aerodynamics in dimensionless variables ----------------------------------------
+    def coefficients(self, v, rho, r, t, gamma):
+        """(C_L, C_D) at dimensionless speed v, density rho, altitude r, time t."""
+        cond = FlightCondition(
+            speed=v * self.speed_scale,
+            density=rho * self.density_scale,
+            altitude=r * self.planet.radius,
+            entry_speed=self.entry.speed,
+            entry_density=self.entry_density,
+            time=t * self.time_scale,
+            flight_path_angle=gamma,
+            circular_speed=self.speed_scale,
+            radius=self.planet.radius,
+        )
+        cl, cd = self.vehicle.aero(cond)
+        return jnp.asarray(cl), jnp.asarray(cd)

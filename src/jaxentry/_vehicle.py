@@ -1,0 +1,66 @@
+"""The vehicle: a point mass with an area-to-mass ratio and an aero model."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+from ._validate import as_float, check_positive
+from .aero import AbstractAero
+
+__all__ = ["Vehicle"]
+
+
+def _optional_float(x):
+    return None if x is None else as_float(x)
+
+
+class Vehicle(eqx.Module):
+    """A point-mass entry vehicle.
+
+    Arguments:
+        area_over_mass: reference area over mass A/m [length^2/mass].
+        aero: lift and drag model, :class:`jaxentry.aero.AbstractAero`.
+        nose_radius: effective nose radius [length] for stagnation-point heating
+            (Sutton-Graves); ``None`` if heating is not wanted.
+    """
+
+    area_over_mass: Float[Array, ""] = eqx.field(converter=as_float)
+    aero: AbstractAero
+    nose_radius: Float[Array, ""] | None = eqx.field(converter=_optional_float, default=None)
+
+    def __check_init__(self):
+        check_positive("area_over_mass", self.area_over_mass, unit="(length^2/mass)")
+        if self.nose_radius is not None:
+            check_positive("nose_radius", self.nose_radius, unit="(length)")
+
+    @classmethod
+    def from_ballistic_coefficient(
+        cls,
+        ballistic_coefficient: Float[ArrayLike, ""],
+        aero: AbstractAero,
+        *,
+        drag_coefficient: Float[ArrayLike, ""] | None = None,
+        nose_radius: Float[ArrayLike, ""] | None = None,
+    ) -> Vehicle:
+        """Build from the ballistic coefficient B = m / (C_D A) [mass/length^2].
+
+        ``drag_coefficient`` is the C_D that B refers to; it defaults to the aero model's
+        reference drag (its constant C_D, or C_D0 of a polar).
+        """
+        check_positive("ballistic_coefficient", ballistic_coefficient, unit="(mass/length^2)")
+        cd = aero.reference_drag() if drag_coefficient is None else as_float(drag_coefficient)
+        if cd is None:
+            raise ValueError(
+                "drag_coefficient must be given (> 0) for an aero model without a reference C_D"
+            )
+        check_positive("drag_coefficient", cd)
+        return cls(1.0 / (as_float(ballistic_coefficient) * cd), aero, nose_radius)
+
+    def ballistic_coefficient(self, drag_coefficient: Float[ArrayLike, ""] | None = None):
+        """m / (C_D A) [mass/length^2] for ``drag_coefficient`` (default: reference C_D)."""
+        cd = self.aero.reference_drag() if drag_coefficient is None else drag_coefficient
+        if cd is None:
+            raise ValueError("drag_coefficient must be given for this aero model")
+        return 1.0 / (self.area_over_mass * jnp.asarray(cd))
