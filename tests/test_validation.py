@@ -1,0 +1,84 @@
+"""Bad input raises a ValueError naming the argument and its range, before compilation."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxentry as je
+
+PLANET = je.planets.EARTH_1963
+VEHICLE = je.Vehicle(0.5, je.aero.Constant(0.0, 0.5))
+ALTS = np.array([250e3, 200e3])
+
+
+def _solve(entry=None, vehicle=VEHICLE, **kw):
+    entry = je.EntryState.from_degrees(300e3, 30e3, -5.0) if entry is None else entry
+    kw.setdefault("altitudes", ALTS)
+    return je.solve_exact(PLANET, vehicle, entry, **kw)
+
+
+@pytest.mark.parametrize("speed", [0.0, -10.0, np.nan])
+def test_bad_speed(speed):
+    with pytest.raises(ValueError, match=r"entry.speed must be finite and > 0"):
+        _solve(je.EntryState.from_degrees(300e3, speed, -5.0))
+
+
+def test_negative_altitude():
+    with pytest.raises(ValueError, match=r"entry.altitude must lie in \[0.0, inf\]"):
+        _solve(je.EntryState.from_degrees(-1.0, 30e3, -5.0))
+
+
+@pytest.mark.parametrize("am", [0.0, -1.0, np.nan])
+def test_bad_area_over_mass(am):
+    with pytest.raises(ValueError, match=r"area_over_mass must be finite and > 0"):
+        je.Vehicle(am, je.aero.Constant(0.0, 0.5))
+
+
+@pytest.mark.parametrize(
+    "alts, msg",
+    [
+        (np.array([]), "non-empty"),
+        (np.array([200e3, 250e3]), "strictly descending"),
+        (np.array([200e3, 200e3]), "strictly descending"),
+        (np.array([310e3, 200e3]), r"altitudes must lie in \(floor_altitude, entry.altitude\]"),
+        (np.array([200e3, -1.0]), "above floor_altitude"),
+        (np.array([200e3, np.nan]), "finite"),
+    ],
+)
+def test_bad_altitudes(alts, msg):
+    with pytest.raises(ValueError, match=msg):
+        _solve(altitudes=alts)
+
+
+def test_bad_options():
+    with pytest.raises(ValueError, match="equations must be one of"):
+        _solve(equations="simplified")
+    with pytest.raises(ValueError, match="at least one of altitudes, times or dense"):
+        _solve(altitudes=None)
+    with pytest.raises(ValueError, match="times must be strictly increasing"):
+        _solve(altitudes=None, times=np.array([10.0, 5.0]))
+    with pytest.raises(ValueError, match="dense must be an int >= 2"):
+        _solve(dense=1)
+    with pytest.raises(ValueError, match="flight_path_angle must lie in"):
+        _solve(je.EntryState(300e3, 30e3, 2.0))
+
+
+def test_model_parameter_checks():
+    with pytest.raises(ValueError, match="scale_height must be finite and > 0"):
+        je.atmosphere.Exponential(1.0, 0.0)
+    with pytest.raises(ValueError, match="radius must be finite and > 0"):
+        je.Planet(-1.0, 1.0, je.atmosphere.Exponential(1.0, 1.0))
+    with pytest.raises(ValueError, match="nose_radius must be finite and > 0"):
+        je.Vehicle(0.5, je.aero.Constant(0.0, 0.5), nose_radius=0.0)
+    with pytest.raises(ValueError, match="strictly increasing"):
+        je.atmosphere.Tabulated([0.0, 2.0, 1.0], [1.0, 0.5, 0.2])
+
+
+def test_traced_bad_input_gives_a_status_not_an_exception():
+    def one(v):
+        return _solve(je.EntryState(300e3, v, np.deg2rad(-5.0))).status
+
+    st = jax.jit(jax.vmap(one))(jnp.array([30e3, 0.0, jnp.nan]))
+    expected = [je.Status.REACHED, je.Status.INVALID_INPUT, je.Status.INVALID_INPUT]
+    assert list(np.asarray(st)) == expected
