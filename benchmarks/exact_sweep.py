@@ -23,9 +23,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import jaxentry as je  # noqa: E402
 from _common import timed, write  # noqa: E402
 from reference import scipy_entry  # noqa: E402
+
+import jaxentry as je  # noqa: E402
 
 
 def main() -> None:

@@ -113,7 +113,7 @@ def solve_exact(
         adjoint=diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint,
         equations=equations,
         dtmax=None if dtmax is None else float(dtmax),
-        dtmin=1e-11,
+        dtmin=max(1e-11, 100 * float(jnp.finfo(jnp.result_type(float)).eps)),
         n_dense=dense,
     )
     problem = EntryProblem(planet, vehicle, entry)
@@ -215,11 +215,17 @@ def _cond_speed(t, y, args, **kwargs):
     return y[1] - args.v_min
 
 
-_EVENT = diffrax.Event(
-    [_cond_target, _cond_floor, _cond_skip, _cond_speed],
-    root_finder=optx.Newton(rtol=1e-12, atol=1e-14),
-    direction=[False, False, True, False],
-)
+def _event() -> diffrax.Event:
+    # root-finder tolerances follow the working precision (float64 by default)
+    eps = float(jnp.finfo(jnp.result_type(float)).eps)
+    tol = max(1e-12, 1e3 * eps)
+    return diffrax.Event(
+        [_cond_target, _cond_floor, _cond_skip, _cond_speed],
+        root_finder=optx.Newton(rtol=tol, atol=1e-2 * tol),
+        direction=[False, False, True, False],
+    )
+
+
 _EVENT_STATUS = (_RUNNING, Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)
 
 
@@ -244,7 +250,7 @@ def _integrate(args: _EventArgs, t0, t1, y0, opts: ExactOptions, ts=None):
         if ts is None
         else diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts), diffrax.SubSaveAt(t1=True)]),
         stepsize_controller=controller,
-        event=_EVENT,
+        event=_event(),
         max_steps=opts.max_steps,
         adjoint=opts.adjoint,
         throw=False,
