@@ -116,3 +116,25 @@ def test_reduced_equations_differ_slightly_from_full():
     d_theta = abs(float(full.theta_deg[-1] - red.theta_deg[-1]))
     d_v = abs(float(full.speed[-1] - red.speed[-1]))
     assert 0.005 < d_theta < 0.1 and 1 < d_v < 50
+
+
+def test_vmap_over_planet_and_vehicle_leaves_equals_single_solves():
+    entry = je.EntryState.from_degrees(300e3, 30e3, -6.0)
+    base = je.planets.EARTH_1963
+
+    def one(scale_height, am, cd):
+        atm = je.atmosphere.Exponential(base.atmosphere.rho0, scale_height)
+        planet = je.Planet(base.radius, base.mu, atm, base.standard_gravity)
+        vehicle = je.Vehicle(am, je.aero.Constant(0.05, cd))
+        return je.solve_exact(planet, vehicle, entry, altitudes=ALTS[:3])
+
+    H = jnp.array([22e3, 24e3, 26e3])
+    am = jnp.array([0.3, 0.5, 0.8])
+    cd = jnp.array([0.4, 0.5, 0.6])
+    batch = jax.jit(jax.vmap(one))(H, am, cd)
+    assert np.all(np.asarray(batch.status) == je.Status.REACHED)
+    for i in range(3):
+        s = one(H[i], am[i], cd[i])
+        np.testing.assert_allclose(np.asarray(batch.speed[i]), np.asarray(s.speed), rtol=1e-12)
+    # the three really differ (the leaves are seen by the solver)
+    assert np.ptp(np.asarray(batch.speed[:, -1])) > 100
