@@ -13,10 +13,20 @@ from . import (
     planets,
 )
 from ._exact import solve_exact
+from ._metrics import (
+    Metrics,
+    MetricsOptions,
+    Outcome,
+    heat_rate,
+    keplerian_apsides,
+    load_factor,
+    metrics,
+)
 from ._planet import Planet
 from ._problem import EntryProblem
 from ._state import EntryState
 from ._status import Status, status_message
+from ._sweep import MetricsFn, SweepResult, sweep
 from ._trajectory import SeriesDiagnostics, Trajectory
 from ._vehicle import Vehicle
 
@@ -36,5 +46,15 @@ __all__ = [
     "planets",
     "solve_exact",
     "status_message",
+    "Metrics",
+    "MetricsFn",
+    "MetricsOptions",
+    "Outcome",
+    "SweepResult",
+    "heat_rate",
+    "keplerian_apsides",
+    "load_factor",
+    "metrics",
+    "sweep",
     "__version__",
 ]

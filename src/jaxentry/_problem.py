@@ -80,6 +80,27 @@ class EntryProblem(eqx.Module):
         """Dimensionless density rho = (A/m) R rho_bar."""
         return density / self.density_scale
 
+    def altitude_of_r(self, r):
+        """Dimensional altitude [length] of dimensionless r."""
+        return r * self.planet.radius
+
+    def speed_of_v(self, v):
+        """Dimensional speed [length/time] of dimensionless v."""
+        return v * self.speed_scale
+
+    def time_of_t(self, t):
+        """Dimensional time [time] of dimensionless t."""
+        return t * self.time_scale
+
+    def density_of_rho(self, rho):
+        """Dimensional density [mass/length^3] of dimensionless rho."""
+        return rho * self.density_scale
+
+    @property
+    def acceleration_scale(self) -> Float[Array, ""]:
+        """R / T^2 = mu / R^2 [length/time^2]: a dimensionless acceleration times this."""
+        return self.planet.radius / self.time_scale**2
+
     @property
     def r_entry(self):
         return self.r_of_altitude(self.entry.altitude)

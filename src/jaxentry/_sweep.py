@@ -1,0 +1,367 @@
+"""Batched sweeps: many entry states and vehicles, in fixed-size chunks, on every device.
+
+A sweep evaluates a per-trajectory function (by default :func:`jaxentry.metrics`) over a
+batch of inputs whose batched leaves carry a leading axis of length N. The batch is cut
+on the host into *calls* of a fixed size ``batch_size * chunks_per_call * n_devices``;
+the last call is padded with copies of the first element, so the compiled kernel never
+changes with N (no recompilation) and device memory is bounded whatever N. Inside a call,
+each device runs ``jax.lax.map(..., batch_size=batch_size)`` over its share (a vmap of
+``batch_size`` trajectories at a time); with several devices the call is split with
+``jax.shard_map`` over a one-axis ``jax.sharding.Mesh``, which is how the same code runs
+on a multi-GPU machine or a multi-host JAX cluster. Results go back to host numpy arrays
+after every call.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.tree_util as jtu
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+from jaxtyping import ArrayLike, Float, PyTree
+
+from ._metrics import Metrics, MetricsOptions, _metrics_core
+from ._planet import Planet
+from ._problem import EntryProblem
+from ._state import EntryState
+from ._status import Status
+from ._validate import as_float
+from ._vehicle import Vehicle
+
+__all__ = ["sweep", "SweepResult", "MetricsFn", "split_batch"]
+
+
+def _optional_float(x):
+    return None if x is None else as_float(x)
+
+
+class MetricsFn(eqx.Module):
+    """The default per-trajectory function of a sweep: :func:`jaxentry.metrics`.
+
+    Its altitudes and limits are array leaves (changing them does not recompile).
+    """
+
+    floor_altitude: Float[ArrayLike, ""] = eqx.field(converter=as_float)
+    exit_altitude: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
+    interface_altitude: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
+    min_speed: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
+    max_time: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
+    options: MetricsOptions = eqx.field(static=True)
+
+    def __call__(self, planet: Planet, vehicle: Vehicle, entry: EntryState) -> Metrics:
+        interface = entry.altitude if self.interface_altitude is None else self.interface_altitude
+        exit_alt = interface if self.exit_altitude is None else self.exit_altitude
+        vmin = 1e-3 * planet.circular_speed if self.min_speed is None else self.min_speed
+        tmax = 20.0 * planet.time_scale if self.max_time is None else self.max_time
+        problem = EntryProblem(planet, vehicle, entry)
+        return _metrics_core(
+            problem,
+            as_float(self.floor_altitude),
+            as_float(exit_alt),
+            as_float(interface),
+            as_float(vmin),
+            as_float(tmax),
+            self.options,
+        )
+
+
+class _Static(eqx.Module):
+    fn: Callable = eqx.field(static=True)
+
+    def __call__(self, *args):
+        return self.fn(*args)
+
+
+def split_batch(tree: PyTree, in_axes: PyTree) -> tuple[PyTree, PyTree, int | None]:
+    """Split ``tree`` into (batched, shared, N) by a ``jax.vmap``-style ``in_axes`` prefix.
+
+    ``in_axes`` entries are 0 (batched along the leading axis) or None (shared). Batched
+    0-d leaves are broadcast to shape (N,); every other batched leaf must have a leading
+    axis of length N. N is None when no batched leaf has an axis (nothing to batch).
+
+    Raises:
+        ValueError: when the batched leaves disagree on N, or an axis is neither 0 nor None.
+    """
+
+    def spread(ax, sub):
+        if ax not in (0, None):
+            raise ValueError(f"in_axes entries must be 0 or None; got {ax!r}")
+        return jtu.tree_map(lambda _: ax == 0, sub)
+
+    mask = jtu.tree_map(spread, in_axes, tree, is_leaf=lambda x: x is None)
+    batched = eqx.filter(tree, mask)
+    shared = eqx.filter(tree, mask, inverse=True)
+    sizes = {int(np.shape(x)[0]) for x in jtu.tree_leaves(batched) if np.ndim(x) >= 1}
+    if len(sizes) > 1:
+        raise ValueError(
+            f"batched inputs must share one leading axis length N; got lengths {sorted(sizes)}"
+        )
+    n = sizes.pop() if sizes else None
+    if n is None:
+        return batched, shared, None
+
+    def bcast(x):
+        x = np.asarray(x)
+        return np.broadcast_to(x, (n,)) if x.ndim == 0 else x
+
+    return jtu.tree_map(bcast, batched), shared, n
+
+
+# -- kernels -------------------------------------------------------------------------------
+
+
+def _local(fn, shared, xs, batch_size):
+    def one(x):
+        return fn(*eqx.combine(x, shared))
+
+    return jax.lax.map(one, xs, batch_size=batch_size)
+
+
+@eqx.filter_jit
+def _kernel(fn, shared, xs, batch_size: int):
+    return _local(fn, shared, xs, batch_size)
+
+
+@eqx.filter_jit
+def _sharded_kernel(fn, shared, xs, batch_size: int, mesh: Mesh):
+    dyn, static = eqx.partition((fn, shared), eqx.is_array)
+
+    def local(dyn, xs):
+        f, sh = eqx.combine(dyn, static)
+        return _local(f, sh, xs, batch_size)
+
+    spec = PartitionSpec(mesh.axis_names[0])
+    return jax.shard_map(
+        local, mesh=mesh, in_specs=(PartitionSpec(), spec), out_specs=spec, check_vma=False
+    )(dyn, xs)
+
+
+# -- results -------------------------------------------------------------------------------
+
+
+def _names(tree, prefix: str) -> list[tuple[str, Any]]:
+    out = []
+    for path, leaf in jtu.tree_flatten_with_path(tree)[0]:
+        name = prefix + jtu.keystr(path, simple=True, separator=".")
+        out.append((name, leaf))
+    return out
+
+
+class SweepResult:
+    """Results of :func:`sweep`, on the host.
+
+    Attributes:
+        outputs: the per-trajectory function's output pytree (a :class:`Metrics` by
+            default) with numpy leaves of leading length N.
+        inputs: the batched inputs (planet, vehicle, entry) as a pytree with numpy leaves of
+            leading length N (shared leaves are None).
+        n: number of trajectories.
+        seconds: wall time of the sweep (compilation included).
+    """
+
+    def __init__(self, outputs, inputs, n: int, seconds: float):
+        self.outputs = outputs
+        self.inputs = inputs
+        self.n = n
+        self.seconds = seconds
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Named 1-D columns: every batched scalar input, then every scalar output."""
+        cols: dict[str, np.ndarray] = {}
+        planet, vehicle, entry = self.inputs
+        for prefix, tree in (("planet.", planet), ("vehicle.", vehicle), ("entry.", entry)):
+            for name, leaf in _names(tree, prefix):
+                if np.ndim(leaf) == 1:
+                    cols[name] = np.asarray(leaf)
+        if isinstance(entry, EntryState) and np.ndim(entry.flight_path_angle) == 1:
+            cols["entry.flight_path_angle_deg"] = np.rad2deg(entry.flight_path_angle)
+        out = self.outputs
+        if isinstance(out, eqx.Module):
+            items = [(k, v) for k, v in vars(out).items()]
+        else:
+            items = _names(out, "")
+        for name, leaf in items:
+            if leaf is not None and np.ndim(leaf) == 1:
+                cols[name] = np.asarray(leaf)
+        if "status" in cols:
+            cols["status_name"] = np.array([_status_name(s) for s in cols["status"]])
+        return cols
+
+    def rows(self) -> list[dict]:
+        """One dict per trajectory (for :func:`jaxentry._output.render`)."""
+        cols = self.columns()
+        keys = list(cols)
+        return [{k: cols[k][i].item() for k in keys} for i in range(self.n)]
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`columns` as CSV (one row per trajectory), streaming."""
+        cols = self.columns()
+        keys = list(cols)
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow(keys)
+            for i in range(self.n):
+                w.writerow([_cell(cols[k][i]) for k in keys])
+
+    def __repr__(self) -> str:
+        st = getattr(self.outputs, "status", None)
+        extra = ""
+        if st is not None:
+            codes, counts = np.unique(np.asarray(st), return_counts=True)
+            extra = "; " + ", ".join(
+                f"{_status_name(c)}: {k}" for c, k in zip(codes, counts, strict=True)
+            )
+        return f"SweepResult({self.n} trajectories in {self.seconds:.2f} s{extra})"
+
+
+def _status_name(code) -> str:
+    try:
+        return Status(int(code)).name
+    except ValueError:
+        return str(int(code))
+
+
+def _cell(x):
+    if isinstance(x, np.floating | float):
+        return repr(float(x))
+    if isinstance(x, np.generic):
+        return x.item()
+    return x
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool, stream=None):
+        self.total, self.enabled = total, enabled
+        self.stream = sys.stderr if stream is None else stream
+        self.t0 = time.perf_counter()
+
+    def update(self, done: int) -> None:
+        if not self.enabled:
+            return
+        frac = done / max(self.total, 1)
+        dt = time.perf_counter() - self.t0
+        rate = done / dt if dt > 0 else 0.0
+        eta = (self.total - done) / rate if rate > 0 else float("inf")
+        bar = "#" * int(30 * frac)
+        self.stream.write(
+            f"\rsweep [{bar:<30}] {done}/{self.total} ({rate:,.0f}/s, eta {eta:,.0f} s)"
+        )
+        if done >= self.total:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+# -- the sweep -----------------------------------------------------------------------------
+
+
+def sweep(
+    planet: Planet,
+    vehicle: Vehicle,
+    entry: EntryState,
+    *,
+    in_axes: PyTree = (None, None, 0),
+    fn: Callable | None = None,
+    batch_size: int = 128,
+    chunks_per_call: int = 8,
+    devices: Sequence[jax.Device] | None = None,
+    progress: bool | None = None,
+    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    exit_altitude: Float[ArrayLike, ""] | None = None,
+    interface_altitude: Float[ArrayLike, ""] | None = None,
+    min_speed: Float[ArrayLike, ""] | None = None,
+    max_time: Float[ArrayLike, ""] | None = None,
+    options: MetricsOptions | None = None,
+    **option_kwargs,
+) -> SweepResult:
+    """Evaluate metrics (or ``fn``) over a batch of entry states and vehicles.
+
+    Arguments:
+        planet, vehicle, entry: the inputs. Leaves selected by ``in_axes`` carry a leading
+            batch axis of length N (0-d ones are broadcast), for example an
+            :class:`EntryState` of arrays of shape (N,) or a vehicle whose
+            ``area_over_mass`` and ``aero.lift`` have shape (N,).
+        in_axes: ``jax.vmap``-style prefix tree over ``(planet, vehicle, entry)`` with
+            entries 0 (batched) or None (shared). Default: only the entry state batched.
+            Example: ``(None, 0, 0)`` batches every leaf of the vehicle and the entry.
+        fn: per-trajectory function ``fn(planet, vehicle, entry) -> pytree of arrays``
+            (default: :func:`jaxentry.metrics` with the keywords below). Pass the same
+            object between calls to reuse its compilation.
+        batch_size: trajectories vmapped together (``jax.lax.map`` batch size).
+        chunks_per_call: batches per compiled call and device; a call holds
+            ``batch_size * chunks_per_call * n_devices`` trajectories and bounds memory.
+        devices: devices to shard over (default: all of ``jax.devices()``).
+        progress: show a progress bar on stderr (default: when there are more than ten
+            calls and stderr is a terminal).
+        floor_altitude, exit_altitude, interface_altitude, min_speed, max_time, options,
+            option_kwargs: as for :func:`jaxentry.metrics` (ignored when ``fn`` is given).
+
+    Returns:
+        :class:`SweepResult` with host numpy arrays, ``.columns()``, ``.rows()`` and
+        ``.to_csv(path)``. Every trajectory has its own status; a failing or non-finite one
+        does not change the others.
+
+    Raises:
+        ValueError: for inconsistent batch shapes or bad options.
+    """
+    t_start = time.perf_counter()
+    if not isinstance(batch_size, int) or batch_size < 1:
+        raise ValueError(f"batch_size must be an int >= 1; got {batch_size!r}")
+    if not isinstance(chunks_per_call, int) or chunks_per_call < 1:
+        raise ValueError(f"chunks_per_call must be an int >= 1; got {chunks_per_call!r}")
+    if fn is None:
+        if options is None:
+            options = MetricsOptions(**option_kwargs)
+        elif option_kwargs:
+            raise ValueError("give either options or option keywords, not both")
+        fn = MetricsFn(floor_altitude, exit_altitude, interface_altitude, min_speed, max_time,
+                       options)  # fmt: skip
+    elif not isinstance(fn, eqx.Module):
+        fn = _Static(fn)
+    batched, shared, n = split_batch((planet, vehicle, entry), in_axes)
+    if n is None:
+        raise ValueError("nothing to sweep: no batched leaf has a leading axis (see in_axes)")
+    devices = list(jax.devices() if devices is None else devices)
+    n_dev = len(devices)
+    per_call = batch_size * chunks_per_call * n_dev
+    n_calls = -(-n // per_call)
+    show = progress if progress is not None else (n_calls > 10 and sys.stderr.isatty())
+    bar = _Progress(n, bool(show))
+    mesh = Mesh(np.array(devices), ("batch",)) if n_dev > 1 else None
+    if mesh is not None:
+        shard_in = NamedSharding(mesh, PartitionSpec("batch"))
+    host_out = None
+    host_out, treedef = None, None
+    for c in range(n_calls):
+        lo, hi = c * per_call, min((c + 1) * per_call, n)
+        xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=per_call), batched)
+        if mesh is None:
+            out = _kernel(fn, shared, jtu.tree_map(jnp.asarray, xs), batch_size)
+        else:
+            xs = jax.device_put(xs, shard_in)
+            out = _sharded_kernel(fn, shared, xs, batch_size, mesh)
+        leaves, treedef = jtu.tree_flatten(out)
+        leaves = [np.asarray(a)[: hi - lo] for a in leaves]
+        if host_out is None:
+            host_out = [np.empty((n,) + a.shape[1:], a.dtype) for a in leaves]
+        for dst, src in zip(host_out, leaves, strict=True):
+            dst[lo:hi] = src
+        bar.update(hi)
+    outputs = jtu.tree_unflatten(treedef, host_out)
+    return SweepResult(outputs, batched, n, time.perf_counter() - t_start)
+
+
+def _padded(x, lo: int, hi: int, size: int) -> np.ndarray:
+    part = np.asarray(x[lo:hi])
+    if part.shape[0] == size:
+        return part
+    pad = np.broadcast_to(np.asarray(x[:1]), (size - part.shape[0],) + part.shape[1:])
+    return np.concatenate([part, pad], axis=0)
