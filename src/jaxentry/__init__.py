@@ -24,6 +24,7 @@ from ._metrics import (
 )
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
 from ._state import EntryState
 from ._status import Status, status_message
 from ._sweep import MetricsFn, SweepResult, sweep
@@ -45,6 +46,11 @@ __all__ = [
     "paper",
     "planets",
     "solve_exact",
+    "solve_series",
+    "series_terms",
+    "series_terms_paper",
+    "SeriesTerms",
+    "PaperTerms",
     "status_message",
     "Metrics",
     "MetricsFn",
