@@ -1,0 +1,111 @@
+"""fit_lift_program: recovering the paper's Table 3 C_L polynomial, and the other paths."""
+
+import numpy as np
+import pytest
+
+import jaxentry as je
+from jaxentry.aero import ParabolicPolar, Polynomial
+from jaxentry.programs import ConstantSchedule, LiftProgram
+
+TRUE = np.array([0.1, 1.29653e-3, -8.4049e-7])
+
+
+@pytest.fixture(scope="module")
+def table3():
+    planet, vehicle, entry, _ = je.paper.case(3)
+    alts = np.linspace(300_000.0, 172_000.0, 21)
+    target = je.FitTarget.from_trajectory(je.solve_exact(planet, vehicle, entry, altitudes=alts))
+    start = je.Vehicle(
+        0.5, ParabolicPolar(Polynomial([0.1, 0.0, 0.0], density_scale=1 / planet.radius), 0.4, 0.6)
+    )
+    return planet, start, entry, target
+
+
+def test_table3_recovers_the_polynomial(table3):
+    """From C_L = 0.1 to the paper's coefficients (1e-4 relative asked; LM gets far closer)."""
+    planet, start, entry, target = table3
+    res = je.fit_lift_program(planet, start, entry, target, max_iterations=40)
+    c = np.asarray(res.parameters).ravel()
+    np.testing.assert_allclose(c, TRUE, rtol=1e-4)
+    assert res.converged and res.iterations < 40
+    assert res.loss_history[0] > 1.0 > 1e-16 > res.loss
+    assert np.nanmax(np.abs(res.speed_residual)) < 1e-3  # ft/s
+    # the fitted vehicle reproduces the target
+    tr = je.solve_exact(planet, res.vehicle, entry, altitudes=target.altitudes)
+    np.testing.assert_allclose(np.asarray(tr.speed), np.asarray(target.speed), atol=1e-3)
+
+
+def test_series_then_exact(table3):
+    """The series stage gets near (its own model error) and the exact stage finishes."""
+    planet, start, entry, target = table3
+    res = je.fit_lift_program(
+        planet, start, entry, target, model="series+exact", series_iterations=8,
+        max_iterations=40,
+    )  # fmt: skip
+    assert [s[0] for s in res.stages] == ["series", "exact"]
+    n_series = res.stages[0][2]
+    # the series stage lowered its own (series-model) loss from C_L = 0.1
+    assert res.loss_history[n_series] < 0.7 * res.loss_history[0]
+    np.testing.assert_allclose(np.asarray(res.parameters).ravel(), TRUE, rtol=1e-4)
+
+
+@pytest.fixture(scope="module")
+def case2_series():
+    """Case 2 (C_L = 0.1, C_D = 0.406) as a series-model target, from C_L = 0.05."""
+    planet, vehicle, entry, _ = je.paper.case(2)
+    alts = np.linspace(300_000.0, 200_000.0, 6)
+    target = je.FitTarget.from_trajectory(je.solve_series(planet, vehicle, entry, altitudes=alts))
+    start = je.Vehicle(1.0, ParabolicPolar(LiftProgram(ConstantSchedule(0.05)), 0.4, 0.6))
+    return planet, start, entry, target
+
+
+def test_lbfgs_on_the_series(case2_series):
+    """optax L-BFGS (reverse-mode gradients) recovers C_L = 0.1 of the series' own output."""
+    planet, start, entry, target = case2_series
+    res = je.fit_lift_program(
+        planet, start, entry, target, model="series", method="lbfgs", max_iterations=30
+    )
+    # with the polar, C_L = 0.1 gives C_D = 0.406: the target's vehicle exactly
+    assert float(res.parameters) == pytest.approx(0.1, rel=1e-6)
+    assert res.converged and res.iterations < 30
+
+
+def test_adam_reduces_loss_and_reports_not_converged(case2_series):
+    planet, start, entry, target = case2_series
+    res = je.fit_lift_program(
+        planet, start, entry, target, model="series", method="adam", learning_rate=0.1,
+        max_iterations=5,
+    )  # fmt: skip
+    assert len(res.loss_history) == 6
+    assert res.loss_history[-1] < res.loss_history[0]
+    assert not res.converged and "max_iterations" in res.message
+
+
+def test_fit_along_time():
+    """A target at times (not altitudes), exact model, LM."""
+    planet, vehicle, entry, _ = je.paper.case(2)
+    times = np.linspace(5.0, 60.0, 6)
+    target = je.FitTarget.from_trajectory(
+        je.solve_exact(planet, vehicle, entry, times=times), at="time"
+    )
+    start = je.Vehicle(1.0, ParabolicPolar(LiftProgram(ConstantSchedule(0.05)), 0.4, 0.6))
+    res = je.fit_lift_program(planet, start, entry, target, max_iterations=30)
+    assert float(res.parameters) == pytest.approx(0.1, rel=1e-8)
+    assert res.converged
+
+
+def test_bad_arguments(table3):
+    planet, start, entry, target = table3
+    with pytest.raises(ValueError, match="model must be one of"):
+        je.fit_lift_program(planet, start, entry, target, model="magic")
+    with pytest.raises(ValueError, match="method must be one of"):
+        je.fit_lift_program(planet, start, entry, target, method="newton")
+    with pytest.raises(ValueError, match="max_iterations"):
+        je.fit_lift_program(planet, start, entry, target, max_iterations=0)
+    with pytest.raises(ValueError, match="exactly one of"):
+        je.FitTarget([1.0], [0.0])
+    with pytest.raises(ValueError, match="angle_scale"):
+        je.FitTarget([1.0], [0.0], altitudes=[1.0], angle_scale=-1.0)
+    t_target = je.FitTarget([3e4], [-0.08], times=[1.0])
+    with pytest.raises(ValueError, match="series"):
+        je.fit_lift_program(planet, start, entry, t_target, model="series")
