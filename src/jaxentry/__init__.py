@@ -13,8 +13,18 @@ from . import (
     planets,
     programs,
 )
+from ._corridor import Corridor, CorridorStatus, LiftSign, corridor
 from ._exact import solve_exact
 from ._fit import FitResult, FitTarget, fit_lift_program
+from ._sensitivity import (
+    LinearCovariance,
+    MonteCarloResult,
+    Sensitivities,
+    linear_covariance,
+    monte_carlo,
+    sensitivities,
+    set_parameters,
+)
 from ._metrics import (
     Metrics,
     MetricsOptions,
@@ -56,6 +66,13 @@ __all__ = [
     "planets",
     "programs",
     "fit_lift_program",
+    "LinearCovariance",
+    "MonteCarloResult",
+    "Sensitivities",
+    "linear_covariance",
+    "monte_carlo",
+    "sensitivities",
+    "set_parameters",
     "heat_rate",
     "keplerian_apsides",
     "load_factor",
@@ -68,5 +85,9 @@ __all__ = [
     "PaperTerms",
     "sweep",
     "status_message",
+    "Corridor",
+    "CorridorStatus",
+    "LiftSign",
+    "corridor",
     "__version__",
 ]

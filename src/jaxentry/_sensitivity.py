@@ -1,0 +1,419 @@
+"""Sensitivities, Monte Carlo dispersions and linear covariance propagation.
+
+Inputs are named leaves of ``(planet, vehicle, entry)`` by dotted path, with an optional
+index for array leaves: ``"entry.speed"``, ``"entry.flight_path_angle"``,
+``"vehicle.area_over_mass"``, ``"vehicle.aero.cd0"``, ``"vehicle.aero.lift_model.lift[1,0]"``,
+``"planet.atmosphere.rho0"``, ``"planet.atmosphere.scale_height"``, ``"planet.mu"``...
+
+Outputs are named metrics: every float field of :class:`jaxentry.Metrics`
+(``peak_load_factor``, ``heat_load``, ``peak_heat_rate``, ``downrange``, ``final_speed``,
+...) and ``speed@H`` / ``angle@H`` (speed [length/time] and flight-path angle [rad] at the
+first crossing of altitude H, by :func:`jaxentry.solve_exact`).
+
+* :func:`sensitivities`: the Jacobian d outputs / d inputs by forward (``jax.jacfwd`` with
+  ``diffrax.ForwardMode``) or reverse mode (``jax.jacrev``), with the normalised table of
+  elasticities (x_j / y_i) dy_i/dx_j.
+* :func:`monte_carlo`: Gaussian dispersions of the inputs drawn with a ``jax.random`` key,
+  evaluated with :func:`jaxentry.sweep`; means, standard deviations, percentiles.
+* :func:`linear_covariance`: J Sigma J^T about the nominal, to set beside the Monte Carlo.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Sequence
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
+
+from ._exact import solve_exact
+from ._metrics import Metrics, MetricsOptions, metrics
+from ._planet import Planet
+from ._state import EntryState
+from ._vehicle import Vehicle
+
+__all__ = [
+    "Sensitivities",
+    "MonteCarloResult",
+    "LinearCovariance",
+    "sensitivities",
+    "monte_carlo",
+    "linear_covariance",
+    "get_parameter",
+    "set_parameters",
+    "METRIC_OUTPUTS",
+]
+
+_NOT_OUTPUTS = {"status", "outcome", "complete", "n_skips"}
+#: Names of the :class:`Metrics` fields usable as outputs.
+METRIC_OUTPUTS = tuple(f.name for f in dataclasses.fields(Metrics) if f.name not in _NOT_OUTPUTS)
+_PATH = re.compile(r"^(planet|vehicle|entry)((?:\.[A-Za-z_]\w*)+)(?:\[([\d,\s]+)\])?$")
+_AT = re.compile(r"^(speed|angle)@([-+0-9.eE]+)$")
+
+
+def _parse(name: str):
+    m = _PATH.match(name.strip())
+    if m is None:
+        raise ValueError(
+            f"parameter {name!r} must look like 'entry.speed' or "
+            "'vehicle.aero.lift_model.lift[1,0]' (planet|vehicle|entry, attributes, index)"
+        )
+    root = ("planet", "vehicle", "entry").index(m.group(1))
+    attrs = m.group(2)[1:].split(".")
+    index = None if m.group(3) is None else tuple(int(i) for i in m.group(3).split(","))
+    return root, attrs, index
+
+
+def _getter(name: str, check: bool = True):
+    root, attrs, _ = _parse(name)
+
+    def get(tree):
+        if not check:  # inside eqx.tree_at, leaves are wrapped
+            node = tree[root]
+            for a in attrs:
+                node = getattr(node, a)
+            return node
+        node = tree[root]
+        for a in attrs:
+            if not hasattr(node, a):
+                raise ValueError(f"parameter {name!r}: {type(node).__name__} has no {a!r}")
+            node = getattr(node, a)
+        if node is None or not eqx.is_inexact_array(node):
+            raise ValueError(f"parameter {name!r} is not a float array leaf (got {node!r})")
+        return node
+
+    return get
+
+
+def get_parameter(problem: tuple, name: str) -> Float[Array, ""]:
+    """The value of the named input in ``problem = (planet, vehicle, entry)``."""
+    leaf = _getter(name)(problem)
+    _, _, index = _parse(name)
+    if index is None:
+        if leaf.ndim != 0:
+            raise ValueError(f"parameter {name!r} has shape {leaf.shape}; give an index [i,j]")
+        return leaf
+    return leaf[index]
+
+
+def set_parameters(problem: tuple, names: Sequence[str], values: Float[Array, " n"]) -> tuple:
+    """``problem = (planet, vehicle, entry)`` with the named inputs set to ``values``."""
+    for k, name in enumerate(names):
+        get = _getter(name, check=False)
+        _, _, index = _parse(name)
+        old = _getter(name)(problem)
+        new = values[k] if index is None else old.at[index].set(values[k])
+        problem = eqx.tree_at(get, problem, jnp.asarray(new, old.dtype))
+    return problem
+
+
+class _Outputs(eqx.Module):
+    """``fn(planet, vehicle, entry) -> (m,)`` array of the named outputs."""
+
+    names: tuple[str, ...] = eqx.field(static=True)
+    metric_names: tuple[str, ...] = eqx.field(static=True)
+    at: tuple[tuple[str, int], ...] = eqx.field(static=True)  # (kind, index into altitudes)
+    altitudes: Array | None
+    floor_altitude: Array
+    options: MetricsOptions = eqx.field(static=True)
+    forward: bool = eqx.field(static=True)
+
+    def __call__(self, planet, vehicle, entry):
+        return self.evaluate(planet, vehicle, entry)[0]
+
+    def evaluate(self, planet, vehicle, entry):
+        """(outputs (m,), ok): ok when every solve ended normally (reached its altitudes)."""
+        out = {}
+        ok = jnp.asarray(True)
+        if self.metric_names:
+            opts = self.options
+            if self.forward:
+                opts = dataclasses.replace(opts, adjoint=diffrax.ForwardMode())
+            m = metrics(planet, vehicle, entry, floor_altitude=self.floor_altitude, options=opts)
+            for n in self.metric_names:
+                out[n] = getattr(m, n)
+            ok &= m.ok
+        if self.at:
+            tr = solve_exact(
+                planet,
+                vehicle,
+                entry,
+                altitudes=self.altitudes,
+                adjoint=diffrax.ForwardMode() if self.forward else None,
+                rtol=self.options.rtol,
+                atol=self.options.atol,
+            )
+            for name, (kind, i) in zip(self._at_names(), self.at, strict=True):
+                out[name] = tr.speed[i] if kind == "speed" else tr.flight_path_angle[i]
+            ok &= jnp.all(tr.reached)
+        return jnp.stack([jnp.asarray(out[n], float) for n in self.names]), ok
+
+    def _at_names(self):
+        return [n for n in self.names if "@" in n]
+
+
+def _make_outputs(names, floor_altitude, options, forward) -> _Outputs:
+    names = tuple(names)
+    if not names:
+        raise ValueError("outputs must name at least one output")
+    metric_names, at, alts = [], [], []
+    for n in names:
+        m = _AT.match(n)
+        if m is not None:
+            alts.append(float(m.group(2)))
+            at.append((m.group(1), len(alts) - 1))
+        elif n in METRIC_OUTPUTS:
+            metric_names.append(n)
+        else:
+            raise ValueError(
+                f"output {n!r} must be one of {METRIC_OUTPUTS} or 'speed@H' / 'angle@H' "
+                "(H an altitude in length units)"
+            )
+    altitudes = None
+    if alts:
+        order = sorted(set(alts), reverse=True)
+        at = [(kind, order.index(alts[i])) for kind, i in at]
+        altitudes = jnp.asarray(order)
+    return _Outputs(
+        names=names,
+        metric_names=tuple(metric_names),
+        at=tuple(at),
+        altitudes=altitudes,
+        floor_altitude=jnp.asarray(float(floor_altitude)),
+        options=MetricsOptions() if options is None else options,
+        forward=forward,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class Sensitivities:
+    """Jacobian of outputs with respect to inputs at a nominal point.
+
+    Attributes:
+        jacobian: d output_i / d parameter_j, shape (m, n), in the user's units.
+        elasticity: (x_j / y_i) d y_i / d x_j, dimensionless (NaN where y_i or x_j is 0).
+        outputs: nominal output values, shape (m,).
+        parameters: nominal input values, shape (n,).
+        output_names, parameter_names: the names, in order.
+        mode: ``"forward"`` or ``"reverse"``.
+    """
+
+    jacobian: np.ndarray
+    elasticity: np.ndarray
+    outputs: np.ndarray
+    parameters: np.ndarray
+    output_names: tuple[str, ...]
+    parameter_names: tuple[str, ...]
+    mode: str
+
+    def rows(self, normalised: bool = True) -> list[dict]:
+        """One row per output (elasticities, or raw derivatives), for tables/CSV/JSON."""
+        mat = self.elasticity if normalised else self.jacobian
+        return [
+            {"output": o, "value": float(self.outputs[i]), **{
+                p: float(mat[i, j]) for j, p in enumerate(self.parameter_names)
+            }}
+            for i, o in enumerate(self.output_names)
+        ]  # fmt: skip
+
+
+def sensitivities(
+    planet: Planet,
+    vehicle: Vehicle,
+    entry: EntryState,
+    *,
+    parameters: Sequence[str],
+    outputs: Sequence[str],
+    mode: str = "forward",
+    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    options: MetricsOptions | None = None,
+) -> Sensitivities:
+    """Jacobian of named ``outputs`` with respect to named ``parameters``.
+
+    Arguments:
+        planet, vehicle, entry: the nominal problem (user's units).
+        parameters: input names (see the module docstring), each a scalar.
+        outputs: output names: :data:`METRIC_OUTPUTS` or ``"speed@H"``, ``"angle@H"``.
+        mode: ``"forward"`` (jax.jacfwd, cheaper for few inputs) or ``"reverse"``
+            (jax.jacrev, cheaper for few outputs).
+        floor_altitude: where the flight for the metrics ends [length].
+        options: :class:`jaxentry.MetricsOptions` (tolerances; its adjoint is replaced by
+            ``ForwardMode`` in forward mode).
+
+    Returns:
+        :class:`Sensitivities`.
+    """
+    if mode not in ("forward", "reverse"):
+        raise ValueError(f"mode must be 'forward' or 'reverse'; got {mode!r}")
+    names = tuple(parameters)
+    if not names:
+        raise ValueError("parameters must name at least one input")
+    problem = (planet, vehicle, entry)
+    x0 = jnp.stack([get_parameter(problem, n) for n in names])
+    fn = _make_outputs(outputs, floor_altitude, options, mode == "forward")
+
+    def f(x):
+        return fn(*set_parameters(problem, names, x))
+
+    jac = jax.jacfwd(f) if mode == "forward" else jax.jacrev(f)
+    y, J = eqx.filter_jit(lambda x: (f(x), jac(x)))(x0)
+    y, J, x = np.asarray(y), np.asarray(J), np.asarray(x0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        el = J * x[None, :] / y[:, None]
+    el = np.where((y[:, None] != 0) & np.isfinite(el), el, np.nan)
+    return Sensitivities(J, el, y, x, fn.names, names, mode)
+
+
+@dataclasses.dataclass(frozen=True)
+class MonteCarloResult:
+    """Monte Carlo dispersion results (numpy arrays).
+
+    Attributes:
+        samples: drawn inputs, shape (N, n).
+        values: outputs per sample, shape (N, m); NaN rows failed.
+        ok: samples whose solves ended normally (metrics status a normal end, every
+            requested altitude reached) with finite outputs; the statistics use only these.
+        mean, std, covariance: of the outputs (ddof = 1).
+        percentiles: dict percentile -> (m,) array.
+        output_names, parameter_names: names, in order.
+    """
+
+    samples: np.ndarray
+    values: np.ndarray
+    ok: np.ndarray
+    mean: np.ndarray
+    std: np.ndarray
+    covariance: np.ndarray
+    percentiles: dict
+    output_names: tuple[str, ...]
+    parameter_names: tuple[str, ...]
+
+    def rows(self) -> list[dict]:
+        """One row per output: mean, std and the percentiles."""
+        out = []
+        for i, o in enumerate(self.output_names):
+            row = {"output": o, "mean": float(self.mean[i]), "std": float(self.std[i])}
+            row |= {f"p{q:g}": float(v[i]) for q, v in self.percentiles.items()}
+            out.append(row)
+        return out
+
+
+def _covariance(names, std, covariance):
+    n = len(names)
+    if (std is None) == (covariance is None):
+        raise ValueError("give exactly one of std (per parameter) or covariance (n x n)")
+    if std is not None:
+        s = np.asarray(std, float)
+        if s.shape != (n,) or np.any(~np.isfinite(s)) or np.any(s < 0):
+            raise ValueError(f"std must be {n} finite values >= 0, one per parameter; got {s}")
+        return np.diag(s**2)
+    c = np.asarray(covariance, float)
+    if (
+        c.shape != (n, n)
+        or not np.allclose(c, c.T)
+        or np.min(np.linalg.eigvalsh(c)) < -1e-12 * (np.max(np.abs(c)) + 1e-300)
+    ):
+        raise ValueError(f"covariance must be a symmetric positive semi-definite {n}x{n} matrix")
+    return c
+
+
+def monte_carlo(
+    planet: Planet,
+    vehicle: Vehicle,
+    entry: EntryState,
+    key: PRNGKeyArray,
+    *,
+    parameters: Sequence[str],
+    outputs: Sequence[str],
+    n: int = 1000,
+    std: Float[ArrayLike, " n"] | None = None,
+    covariance: Float[ArrayLike, "n n"] | None = None,
+    percentiles: Sequence[float] = (1.0, 5.0, 50.0, 95.0, 99.0),
+    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    options: MetricsOptions | None = None,
+    batch_size: int = 64,
+) -> MonteCarloResult:
+    """Gaussian dispersions of the named inputs about the nominal, propagated exactly.
+
+    Samples ``x = x0 + L z`` with ``z ~ N(0, I)`` from ``key`` (``L L^T = covariance``, or
+    ``diag(std**2)``), and evaluates the outputs for every sample with
+    :func:`jaxentry.sweep` (fixed-size compiled chunks). Statistics use the samples that
+    ended normally (``ok``); failed ones keep their status and NaN outputs.
+    """
+    from ._sweep import sweep  # noqa: PLC0415
+
+    if not isinstance(n, int) or n < 2:
+        raise ValueError(f"n must be an int >= 2; got {n!r}")
+    names = tuple(parameters)
+    cov = _covariance(names, std, covariance)
+    problem = (planet, vehicle, entry)
+    x0 = np.asarray(jnp.stack([get_parameter(problem, p) for p in names]))
+    w, v = np.linalg.eigh(cov)
+    L = v * np.sqrt(np.clip(w, 0.0, None))
+    z = np.asarray(jax.random.normal(key, (n, len(names))))
+    xs = x0[None, :] + z @ L.T
+    fn = _make_outputs(outputs, floor_altitude, options, False)
+
+    def per_sample(planet_, vehicle_, x):
+        return fn.evaluate(*set_parameters((planet_, vehicle_, entry), names, x))
+
+    res = sweep(
+        planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=per_sample,
+        batch_size=batch_size, chunks_per_call=1,
+    )  # fmt: skip
+    values, ok_solve = (np.asarray(a) for a in res.outputs)
+    ok = ok_solve & np.all(np.isfinite(values), axis=1)
+    vals = values[ok]
+    if vals.shape[0] < 2:
+        raise ValueError("fewer than two samples ended normally; check the dispersions")
+    return MonteCarloResult(
+        samples=xs,
+        values=np.where(ok[:, None], values, np.nan),
+        ok=ok,
+        mean=vals.mean(axis=0),
+        std=vals.std(axis=0, ddof=1),
+        covariance=np.atleast_2d(np.cov(vals, rowvar=False)),
+        percentiles={float(q): np.percentile(vals, q, axis=0) for q in percentiles},
+        output_names=fn.names,
+        parameter_names=names,
+    )
+
+
+@dataclasses.dataclass(frozen=True)
+class LinearCovariance:
+    """Linear covariance propagation: outputs ~ N(y0, J Sigma J^T).
+
+    Attributes:
+        mean: the nominal outputs y0 (first-order mean), shape (m,).
+        covariance: J Sigma J^T, shape (m, m).
+        std: its square-root diagonal.
+        jacobian: J, shape (m, n).
+        output_names, parameter_names: names, in order.
+    """
+
+    mean: np.ndarray
+    covariance: np.ndarray
+    std: np.ndarray
+    jacobian: np.ndarray
+    output_names: tuple[str, ...]
+    parameter_names: tuple[str, ...]
+
+
+def linear_covariance(
+    sens: Sensitivities,
+    *,
+    std: Float[ArrayLike, " n"] | None = None,
+    covariance: Float[ArrayLike, "n n"] | None = None,
+) -> LinearCovariance:
+    """Propagate an input covariance (or per-input ``std``) through the Jacobian of ``sens``."""
+    cov = _covariance(sens.parameter_names, std, covariance)
+    J = sens.jacobian
+    out = J @ cov @ J.T
+    return LinearCovariance(
+        sens.outputs, out, np.sqrt(np.diag(out)), J, sens.output_names, sens.parameter_names
+    )

@@ -1,0 +1,106 @@
+"""Sensitivities (forward and reverse vs central differences), Monte Carlo vs linear covariance."""
+
+import jax
+import numpy as np
+import pytest
+
+import jaxentry as je
+
+PARAMS = ["entry.speed", "entry.flight_path_angle", "planet.atmosphere.scale_height",
+          "vehicle.aero.lift_model.lift[1,0]"]  # fmt: skip
+OUTPUTS = ["peak_load_factor", "heat_load", "speed@200000", "angle@200000"]
+FLOOR = 120_000.0
+
+
+@pytest.fixture(scope="module")
+def problem():
+    planet, vehicle, entry, _ = je.paper.case(3)
+    return planet, je.Vehicle(0.5, vehicle.aero, nose_radius=1.0), entry
+
+
+@pytest.fixture(scope="module")
+def forward(problem):
+    return je.sensitivities(
+        *problem, parameters=PARAMS, outputs=OUTPUTS, mode="forward", floor_altitude=FLOOR
+    )
+
+
+def _outputs_at(problem, x):
+    p = je.set_parameters(problem, PARAMS, np.asarray(x))
+    m = je.metrics(*p, floor_altitude=FLOOR)
+    tr = je.solve_exact(*p, altitudes=np.array([200_000.0]))
+    return np.array(
+        [float(m.peak_load_factor), float(m.heat_load), float(tr.speed[0]),
+         float(tr.flight_path_angle[0])]
+    )  # fmt: skip
+
+
+def test_forward_jacobian_matches_central_differences(problem, forward):
+    x0 = forward.parameters
+    steps = 1e-4 * np.abs(x0)  # relative steps; solver error (rtol 1e-10) / 1e-4 is 1e-6
+    fd = np.empty_like(forward.jacobian)
+    for j, h in enumerate(steps):
+        e = np.zeros_like(x0)
+        e[j] = h
+        fd[:, j] = (_outputs_at(problem, x0 + e) - _outputs_at(problem, x0 - e)) / (2 * h)
+    scale = np.max(np.abs(forward.jacobian * x0[None, :]), axis=1, keepdims=True)
+    err = np.abs(forward.jacobian - fd) * np.abs(x0)[None, :] / scale
+    assert np.max(err) < 1e-4, err
+    np.testing.assert_allclose(forward.outputs, _outputs_at(problem, x0), rtol=1e-12)
+    # elasticities are the normalised Jacobian
+    np.testing.assert_allclose(
+        forward.elasticity, forward.jacobian * x0[None, :] / forward.outputs[:, None]
+    )
+    rows = forward.rows()
+    assert [r["output"] for r in rows] == OUTPUTS and set(PARAMS) <= set(rows[0])
+
+
+def test_reverse_equals_forward(problem, forward):
+    rev = je.sensitivities(
+        *problem, parameters=PARAMS, outputs=["speed@200000", "angle@200000"], mode="reverse",
+        floor_altitude=FLOOR,
+    )  # fmt: skip
+    np.testing.assert_allclose(rev.jacobian[0], forward.jacobian[2], rtol=1e-7)
+    np.testing.assert_allclose(rev.jacobian[1], forward.jacobian[3], rtol=1e-7)
+
+
+def test_linear_covariance_agrees_with_monte_carlo(problem, forward):
+    """Small dispersions: the sample statistics must match N(y0, J S J^T) within sampling error.
+
+    With N = 512 normal samples the sample std has relative standard error
+    1/sqrt(2 (N - 1)) = 3.1 %, and the sample mean a standard error std/sqrt(N); we allow
+    4 standard errors (fixed seed). Second-order (nonlinear) effects at these dispersions are
+    below 1e-3 of the std, far inside the tolerance.
+    """
+    n = 512
+    std = np.array([5.0, np.deg2rad(0.01), 100.0, 2e-5])
+    lc = je.linear_covariance(forward, std=std)
+    mc = je.monte_carlo(
+        *problem, jax.random.key(42), parameters=PARAMS, outputs=OUTPUTS, n=n, std=std,
+        floor_altitude=FLOOR,
+    )  # fmt: skip
+    assert mc.ok.all() and mc.values.shape == (n, 4) and mc.samples.shape == (n, 4)
+    se_std = 1.0 / np.sqrt(2 * (n - 1))
+    np.testing.assert_allclose(mc.std, lc.std, rtol=4 * se_std)
+    assert np.all(np.abs(mc.mean - lc.mean) <= 4 * lc.std / np.sqrt(n))
+    # the drawn inputs have the requested spread too
+    np.testing.assert_allclose(mc.samples.std(axis=0, ddof=1), std, rtol=4 * se_std)
+    assert mc.percentiles[5.0][0] < mc.percentiles[50.0][0] < mc.percentiles[95.0][0]
+    assert len(mc.rows()) == 4
+
+
+def test_bad_names_and_dispersions(problem, forward):
+    with pytest.raises(ValueError, match="must look like"):
+        je.sensitivities(*problem, parameters=["speed"], outputs=["heat_load"])
+    with pytest.raises(ValueError, match="has no"):
+        je.sensitivities(*problem, parameters=["entry.mass"], outputs=["heat_load"])
+    with pytest.raises(ValueError, match="give an index"):
+        je.sensitivities(*problem, parameters=["vehicle.aero.lift_model.lift"], outputs=["x"])
+    with pytest.raises(ValueError, match="output 'peak_g'"):
+        je.sensitivities(*problem, parameters=["entry.speed"], outputs=["peak_g"])
+    with pytest.raises(ValueError, match="mode"):
+        je.sensitivities(*problem, parameters=["entry.speed"], outputs=["heat_load"], mode="x")
+    with pytest.raises(ValueError, match="exactly one of std"):
+        je.linear_covariance(forward)
+    with pytest.raises(ValueError, match="positive semi-definite"):
+        je.linear_covariance(forward, covariance=-np.eye(4))
