@@ -16,6 +16,16 @@ from . import (
 from ._corridor import Corridor, CorridorStatus, LiftSign, corridor
 from ._exact import solve_exact
 from ._fit import FitResult, FitTarget, fit_lift_program
+from ._optimise import (
+    Constraint,
+    OptimiseResult,
+    final_altitude_window,
+    final_speed_window,
+    max_heat_rate,
+    max_load_factor,
+    no_skip_out,
+    optimise_program,
+)
 from ._sensitivity import (
     LinearCovariance,
     MonteCarloResult,
@@ -66,6 +76,14 @@ __all__ = [
     "planets",
     "programs",
     "fit_lift_program",
+    "Constraint",
+    "OptimiseResult",
+    "final_altitude_window",
+    "final_speed_window",
+    "max_heat_rate",
+    "max_load_factor",
+    "no_skip_out",
+    "optimise_program",
     "LinearCovariance",
     "MonteCarloResult",
     "Sensitivities",

@@ -1,0 +1,86 @@
+"""optimise_program: a one-parameter optimum checked by a brute-force scan and stationarity,
+and a constrained one that must sit on its (independently located) active constraint."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxentry as je
+from jaxentry.aero import ParabolicPolar
+from jaxentry.programs import ConstantSchedule, LiftProgram
+
+FLOOR = 100_000.0
+
+
+def _vehicle(cl):
+    return je.Vehicle(1.0, ParabolicPolar(LiftProgram(ConstantSchedule(cl)), 0.4, 0.6))
+
+
+@pytest.fixture(scope="module")
+def scan():
+    """Peak load and final speed on a grid of constant C_L (C_D = 0.4 + 0.6 C_L^2)."""
+    planet, _, entry, _ = je.paper.case(2)
+
+    @jax.jit
+    @jax.vmap
+    def f(cl):
+        m = je.metrics(planet, _vehicle(cl), entry, floor_altitude=FLOOR)
+        return m.peak_load_factor, m.final_speed
+
+    grid = jnp.linspace(0.3, 0.9, 61)
+    peak, vfin = f(grid)
+    return planet, entry, np.asarray(grid), np.asarray(peak), np.asarray(vfin)
+
+
+def test_unconstrained_optimum_matches_brute_force_scan(scan):
+    planet, entry, grid, peak, _ = scan
+    res = je.optimise_program(planet, _vehicle(0.1), entry, floor_altitude=FLOOR)
+    cl = float(res.parameters)
+    # brute force: the grid minimum, refined by the parabola through its neighbours
+    i = int(np.argmin(peak))
+    assert 0 < i < len(grid) - 1  # an interior minimum
+    a, b, _ = np.polyfit(grid[i - 1 : i + 2], peak[i - 1 : i + 2], 2)
+    cl_scan = -b / (2 * a)
+    assert cl == pytest.approx(cl_scan, abs=2e-3)  # grid spacing 0.01
+    assert res.objective <= peak.min() + 1e-9
+    assert res.converged and res.feasible and res.gradient_norm < 1e-6
+
+
+def test_constrained_optimum_sits_on_the_active_constraint(scan):
+    planet, entry, grid, peak, vfin = scan
+    lo = grid <= 0.6
+    assert np.all(np.diff(vfin[lo]) > 0)  # final speed at the floor grows with C_L up to 0.6
+    # require final speed <= its value at C_L = 0.45: then C_L <= 0.45, and peak load
+    # falls with C_L there, so the optimum is C_L = 0.45 with the upper limit active
+    limit = float(np.interp(0.45, grid, vfin))
+    cons = je.final_speed_window(1000.0, limit)
+    res = je.optimise_program(
+        planet, _vehicle(0.1), entry, constraints=cons, floor_altitude=FLOOR, max_outer=12
+    )
+    assert float(res.parameters) == pytest.approx(0.45, abs=2e-3)
+    low, high = res.constraints
+    assert low["holds"] and high["holds"] and res.feasible
+    assert high["value"] == pytest.approx(limit, rel=1e-5)
+    assert res.multipliers[0] == 0 and res.multipliers[1] > 0  # inactive / active
+    # penalty method reaches the same point
+    pen = je.optimise_program(
+        planet, _vehicle(0.1), entry, constraints=cons, floor_altitude=FLOOR,
+        method="penalty", penalty=1e3, max_outer=6,
+    )  # fmt: skip
+    assert float(pen.parameters) == pytest.approx(0.45, abs=5e-3)
+
+
+def test_bad_arguments():
+    planet, _, entry, _ = je.paper.case(2)
+    with pytest.raises(ValueError, match="objective must be one of"):
+        je.optimise_program(planet, _vehicle(0.1), entry, objective="comfort")
+    with pytest.raises(ValueError, match="method"):
+        je.optimise_program(planet, _vehicle(0.1), entry, method="sqp")
+    with pytest.raises(ValueError, match="metric must be one of"):
+        je.Constraint("x", "mass", 1.0)
+    c = je.max_load_factor(5.0)
+    assert c.metric == "peak_load_factor" and c.upper
+    assert je.no_skip_out(1000.0, 1e5).limit == -1000.0
+    assert je.max_heat_rate(1e3).metric == "peak_heat_rate"
+    assert [k.metric for k in je.final_altitude_window(1.0, 2.0)] == ["final_altitude"] * 2
