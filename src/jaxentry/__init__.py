@@ -16,6 +16,15 @@ from . import (
 from ._corridor import Corridor, CorridorStatus, LiftSign, corridor
 from ._exact import solve_exact
 from ._fit import FitResult, FitTarget, fit_lift_program
+from ._metrics import (
+    Metrics,
+    MetricsOptions,
+    Outcome,
+    heat_rate,
+    keplerian_apsides,
+    load_factor,
+    metrics,
+)
 from ._optimise import (
     Constraint,
     OptimiseResult,
@@ -26,6 +35,8 @@ from ._optimise import (
     no_skip_out,
     optimise_program,
 )
+from ._planet import Planet
+from ._problem import EntryProblem
 from ._sensitivity import (
     LinearCovariance,
     MonteCarloResult,
@@ -35,17 +46,6 @@ from ._sensitivity import (
     sensitivities,
     set_parameters,
 )
-from ._metrics import (
-    Metrics,
-    MetricsOptions,
-    Outcome,
-    heat_rate,
-    keplerian_apsides,
-    load_factor,
-    metrics,
-)
-from ._planet import Planet
-from ._problem import EntryProblem
 from ._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
 from ._state import EntryState
 from ._status import Status, status_message

@@ -242,7 +242,7 @@ def optimise_program(
     viol_prev = np.inf
     gnorm = np.inf
     for _ in range(max_outer):
-        z, gnorm, y = _bfgs(lambda z: lagrangian(z, lam, mu), z, max_inner, gtol)
+        z, gnorm, y = _bfgs(lambda z, lam=lam, mu=mu: lagrangian(z, lam, mu), z, max_inner, gtol)
         g = y[1:]
         history.append(float(y[0]))
         viol = float(np.max(np.maximum(g, 0.0))) if len(g) else 0.0
