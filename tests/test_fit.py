@@ -109,3 +109,16 @@ def test_bad_arguments(table3):
     t_target = je.FitTarget([3e4], [-0.08], times=[1.0])
     with pytest.raises(ValueError, match="series"):
         je.fit_lift_program(planet, start, entry, t_target, model="series")
+
+
+def test_cli_fit(capsys):
+    import json
+
+    from jaxentry._cli import main
+
+    assert main(["fit", "--n-altitudes", "20", "--format", "json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert [r["coefficient"] for r in rows] == ["c0", "c1", "c2"]
+    np.testing.assert_allclose([r["fitted"] for r in rows], TRUE, rtol=1e-4)
+    assert main(["fit", "--n-altitudes", "2"]) == 2
+    assert "--n-altitudes must be >= 3" in capsys.readouterr().err

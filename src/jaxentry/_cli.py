@@ -9,9 +9,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import _cli_paper
+from . import _cli_fit, _cli_paper
 
-_COMMANDS = [_cli_paper.register]
+_COMMANDS = [_cli_paper.register, _cli_fit.register]
 
 
 def build_parser() -> argparse.ArgumentParser:
