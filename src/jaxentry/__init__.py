@@ -8,6 +8,7 @@ Coefficients" to any order; jit-compiled, vmap-able and differentiable.
 from . import (
     _config,  # noqa: F401  (float64 by default)
     aero,
+    approximations,
     atmosphere,
     paper,
     planets,
@@ -71,6 +72,7 @@ __all__ = [
     "Trajectory",
     "Vehicle",
     "aero",
+    "approximations",
     "atmosphere",
     "paper",
     "planets",

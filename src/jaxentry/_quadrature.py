@@ -116,10 +116,15 @@ class ChebyshevQuadrature:
         """integral_0^{s_k} f ds at points s_k in [0, length], from f's values at the nodes."""
         return jnp.tensordot(self.cumulative_matrix_at(length, s), f, axes=1)
 
+    @staticmethod
+    def _unit(length, s):
+        """s in [0, length] -> x in [-1, 1]; clamped by `where` (gradient 1 at the ends)."""
+        x = jnp.where(length > 0, 2.0 * s / jnp.where(length > 0, length, 1.0) - 1.0, -1.0)
+        return jnp.where(x > 1.0, 1.0, jnp.where(x < -1.0, -1.0, x))
+
     def cumulative_matrix_at(self, length: Float[Array, ""], s: Float[Array, " m"]):
         """Matrix (m x (n + 1)) taking node values of f to integral_0^{s_k} f ds."""
-        x = jnp.where(length > 0, 2.0 * s / jnp.where(length > 0, length, 1.0) - 1.0, -1.0)
-        x = jnp.clip(x, -1.0, 1.0)
+        x = self._unit(length, s)
         v = chebyshev_vandermonde(x, self.n + 1)
         return 0.5 * length * (v @ jnp.asarray(self._int))
 
@@ -127,7 +132,6 @@ class ChebyshevQuadrature:
         self, f: Float[Array, " n1 *rest"], length: Float[Array, ""], s: Float[Array, " m"]
     ):
         """The degree-n interpolant of f's node values, evaluated at points s_k."""
-        x = jnp.where(length > 0, 2.0 * s / jnp.where(length > 0, length, 1.0) - 1.0, -1.0)
-        x = jnp.clip(x, -1.0, 1.0)
+        x = self._unit(length, s)
         v = chebyshev_vandermonde(x, self.n)
         return jnp.tensordot(v @ jnp.asarray(_values_to_coefficients(self.n)), f, axes=1)
