@@ -377,7 +377,11 @@ def _update(acc: _Acc, t, y, problem, mask, running):
 
 
 @eqx.filter_jit
-def _metrics_core(problem: EntryProblem, floor, exit_alt, interface, vmin, tmax, opts):
+def _metrics_core(
+    problem: EntryProblem, floor, exit_alt, interface, vmin, tmax, opts, stop_at_apex=False
+):
+    """The metrics solve. ``stop_at_apex`` (a traced bool allowed) ends the flight at the
+    first apex after a periapsis, with ``Status.TIME_LIMIT`` (corridor work needs no more)."""
     ok = _input_ok(problem, None, None, floor)
     problem = _sanitise(problem, ok)
     y0 = jnp.stack(
@@ -428,9 +432,9 @@ def _metrics_core(problem: EntryProblem, floor, exit_alt, interface, vmin, tmax,
         good_end = ended & jnp.isin(seg_status, jnp.asarray(NORMAL_END))
         acc = _update(acc, t_new, y_new, problem, jnp.zeros(7, bool), good_end)
         st_new = jnp.where(ended, seg_status, st)
-        if opts.stop_at_apex:
-            stop = running & (seg_status == _RUNNING) & mask[_APEX] & acc.seen_peri
-            st_new = jnp.where(stop, Status.TIME_LIMIT, st_new)
+        stop = running & (seg_status == _RUNNING) & mask[_APEX] & acc.seen_peri
+        stop &= jnp.asarray(stop_at_apex) | opts.stop_at_apex
+        st_new = jnp.where(stop, Status.TIME_LIMIT, st_new)
         fired = mask[_LOAD:] & running
         return (t_new, y_new, st_new, acc, fired), ended & last
 

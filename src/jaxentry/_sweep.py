@@ -81,6 +81,17 @@ class _Static(eqx.Module):
         return self.fn(*args)
 
 
+def batch_mask(tree: PyTree, in_axes: PyTree) -> PyTree:
+    """A bool per leaf of ``tree``: batched by the ``jax.vmap``-style ``in_axes`` prefix."""
+
+    def spread(ax, sub):
+        if ax not in (0, None):
+            raise ValueError(f"in_axes entries must be 0 or None; got {ax!r}")
+        return jtu.tree_map(lambda _: ax == 0, sub)
+
+    return jtu.tree_map(spread, in_axes, tree, is_leaf=lambda x: x is None)
+
+
 def split_batch(tree: PyTree, in_axes: PyTree) -> tuple[PyTree, PyTree, int | None]:
     """Split ``tree`` into (batched, shared, N) by a ``jax.vmap``-style ``in_axes`` prefix.
 
@@ -92,12 +103,7 @@ def split_batch(tree: PyTree, in_axes: PyTree) -> tuple[PyTree, PyTree, int | No
         ValueError: when the batched leaves disagree on N, or an axis is neither 0 nor None.
     """
 
-    def spread(ax, sub):
-        if ax not in (0, None):
-            raise ValueError(f"in_axes entries must be 0 or None; got {ax!r}")
-        return jtu.tree_map(lambda _: ax == 0, sub)
-
-    mask = jtu.tree_map(spread, in_axes, tree, is_leaf=lambda x: x is None)
+    mask = batch_mask(tree, in_axes)
     batched = eqx.filter(tree, mask)
     shared = eqx.filter(tree, mask, inverse=True)
     sizes = {int(np.shape(x)[0]) for x in jtu.tree_leaves(batched) if np.ndim(x) >= 1}
@@ -133,16 +139,16 @@ def _kernel(fn, shared, xs, batch_size: int):
 
 @eqx.filter_jit
 def _sharded_kernel(fn, shared, xs, batch_size: int, mesh: Mesh):
-    dyn, static = eqx.partition((fn, shared), eqx.is_array)
-
-    def local(dyn, xs):
-        f, sh = eqx.combine(dyn, static)
-        return _local(f, sh, xs, batch_size)
-
-    spec = PartitionSpec(mesh.axis_names[0])
-    return jax.shard_map(
-        local, mesh=mesh, in_specs=(PartitionSpec(), spec), out_specs=spec, check_vma=False
-    )(dyn, xs)
+    # (n_dev * m, ...) -> (n_dev, m, ...), the leading axis sharded over the mesh: the
+    # SPMD partitioner gives each device its own slice of the vmap, and each device runs
+    # its lax.map of batch_size chunks.
+    n_dev = mesh.devices.size
+    sharding = NamedSharding(mesh, PartitionSpec(mesh.axis_names[0]))
+    xs = jtu.tree_map(lambda x: x.reshape((n_dev, -1) + x.shape[1:]), xs)
+    xs = jax.lax.with_sharding_constraint(xs, sharding)
+    out = jax.vmap(lambda x: _local(fn, shared, x, batch_size))(xs)
+    out = jax.lax.with_sharding_constraint(out, sharding)
+    return jtu.tree_map(lambda y: y.reshape((-1,) + y.shape[2:]), out)
 
 
 # -- results -------------------------------------------------------------------------------

@@ -1,0 +1,136 @@
+"""Corridor benchmark: a corridor map (entry speeds x L/D), and the time per bound against a
+scipy bisection done one bound at a time (the way AMAT-like tools do it).
+
+Run once: ``python benchmarks/corridor.py [n_speeds n_ld]``. Writes
+benchmarks/results/corridor.json. The machine's 2 CPU cores were shared with other jobs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import jaxentry as je
+from jaxentry import aero
+
+EARTH = je.planets.EARTH
+H_E, N_MAX, BETA, TOL_DEG, RTOL = 120e3, 10.0, 100.0, 1e-6, 1e-10
+
+
+def jax_map(n_speeds, n_ld):
+    speeds = np.linspace(10500.0, 12500.0, n_speeds)
+    lds = np.linspace(0.1, 0.5, n_ld)
+    v, ld = (a.ravel() for a in np.meshgrid(speeds, lds))
+    veh = je.Vehicle.from_ballistic_coefficient(BETA, aero.Constant(jnp.asarray(ld), 1.0))
+    kw = dict(limit_value=N_MAX, tol_deg=TOL_DEG, in_axes=(None, 0, 0, 0), rtol=RTOL)
+    t0 = time.perf_counter()
+    c = je.corridor(EARTH, veh, H_E, jnp.asarray(v), **kw)
+    jax.block_until_ready(c)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    c = je.corridor(EARTH, veh, H_E, jnp.asarray(v), **kw)
+    jax.block_until_ready(c)
+    warm = time.perf_counter() - t0
+    found = int(
+        np.sum(np.asarray(c.overshoot_status) == 0) + np.sum(np.asarray(c.undershoot_status) == 0)
+    )
+    return (
+        dict(
+            n_corridors=int(v.size),
+            n_bounds=2 * int(v.size),
+            bounds_found=found,
+            seconds_first_call_with_compile=first,
+            seconds_warm=warm,
+            seconds_per_bound_warm=warm / (2 * v.size),
+            example=dict(
+                speed=float(v[-1]),
+                lift_to_drag=float(ld[-1]),
+                overshoot_deg=float(c.overshoot_deg[-1]),
+                undershoot_deg=float(c.undershoot_deg[-1]),
+            ),
+        ),
+        c,
+        v,
+        ld,
+    )
+
+
+def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01):
+    """One bound (steepest entry within N_MAX, full lift up), bisection, DOP853 rtol 1e-10.
+    Each step flies 3 trajectories (the bracket's quarter points, AMAT-style)."""
+    R, mu = float(EARTH.radius), float(EARTH.mu)
+    rho0, H = float(EARTH.atmosphere.rho0), float(EARTH.atmosphere.scale_height)
+    am = 1.0 / BETA
+    cl, cd = ld, 1.0
+
+    def peak_load(gam_deg):
+        def rhs(t, s):
+            h, v, g = s
+            r = R + h
+            d = rho0 * math.exp(-h / H)
+            q = 0.5 * d * v * v * am
+            return [v * math.sin(g), -q * cd - mu / r**2 * math.sin(g),
+                    (q * cl - mu / r**2 * math.cos(g) + v * v * math.cos(g) / r) / v]  # fmt: skip
+
+        def ground(t, s):
+            return s[0]
+
+        def out(t, s):
+            return s[0] - H_E - 1.0
+
+        ground.terminal = True
+        out.terminal, out.direction = True, 1
+        sol = solve_ivp(rhs, (0, 5000), [H_E, v_e, math.radians(gam_deg)], method="DOP853",
+                        rtol=RTOL, atol=1e-6, events=(ground, out), dense_output=False)  # fmt: skip
+        h, v = sol.y[0], sol.y[1]
+        load = 0.5 * rho0 * np.exp(-h / H) * v**2 * am * math.hypot(cl, cd) / 9.80665
+        return float(load.max()) - N_MAX
+
+    a, b, n_traj = lo, hi, 0
+    while b - a > TOL_DEG:
+        pts = np.linspace(a, b, 5)[1:4]
+        f = [peak_load(g) for g in pts]
+        n_traj += 3
+        # the root lies where f changes sign (f > 0 steep side)
+        if f[0] <= 0:
+            b = pts[0]
+        elif f[1] <= 0:
+            a, b = pts[0], pts[1]
+        elif f[2] <= 0:
+            a, b = pts[1], pts[2]
+        else:
+            a = pts[2]
+    return 0.5 * (a + b), n_traj
+
+
+def main():
+    n_speeds = int(sys.argv[1]) if len(sys.argv) > 1 else 20
+    n_ld = int(sys.argv[2]) if len(sys.argv) > 2 else 5
+    res, c, v, ld = jax_map(n_speeds, n_ld)
+    t0 = time.perf_counter()
+    g_sp, n_traj = scipy_undershoot(float(v[-1]), float(ld[-1]))
+    t_sp = time.perf_counter() - t0
+    res["scipy_bisection_one_bound"] = dict(
+        seconds=t_sp, trajectories=n_traj, undershoot_deg=g_sp,
+        jaxentry_undershoot_deg=float(c.undershoot_deg[-1]),
+        difference_deg=abs(g_sp - float(c.undershoot_deg[-1])),
+    )  # fmt: skip
+    res["speedup_per_bound_vs_scipy"] = t_sp / res["seconds_per_bound_warm"]
+    res["settings"] = dict(tol_deg=TOL_DEG, rtol=RTOL, limit_g=N_MAX, ballistic_coefficient=BETA,
+                           note="2 CPU cores shared with other agents' jobs; one run")  # fmt: skip
+    res["device"] = str(jax.devices()[0]) + " / " + platform.processor()
+    print(json.dumps(res, indent=1))
+    with open("benchmarks/results/corridor.json", "w") as f:
+        json.dump(res, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,105 @@
+"""Sweep scaling: throughput against N, and against the number of (forced host) devices.
+
+Run once: ``python benchmarks/scaling.py [max_exponent]`` (default 4: N = 1e2 .. 1e4).
+Peak RSS of the process is recorded after the largest N. Device counts use
+XLA_FLAGS=--xla_force_host_platform_device_count in subprocesses (host "devices" share
+the same CPU cores, so this checks the sharded path's overhead, not a speedup).
+Writes benchmarks/results/scaling.json. 2 CPU cores shared with other agents' jobs.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+CHILD = """
+import json, sys, time, numpy as np, jax
+import jaxentry as je
+from jaxentry import aero
+n = int(sys.argv[1])
+rng = np.random.default_rng(0)
+e = je.EntryState.from_degrees(120e3, rng.uniform(6500, 7500, n), rng.uniform(-20, -5, n))
+veh = je.Vehicle.from_ballistic_coefficient(100.0, aero.Constant(0.3, 1.0), nose_radius=0.5)
+opts = je.MetricsOptions(rtol=1e-8, atol=1e-10, max_events=4)
+je.sweep(je.planets.EARTH, veh, e, batch_size=64, chunks_per_call=4, options=opts)  # compile
+t = time.perf_counter()
+r = je.sweep(je.planets.EARTH, veh, e, batch_size=64, chunks_per_call=4, options=opts)
+dt = time.perf_counter() - t
+print(json.dumps(dict(devices=len(jax.devices()), n=n, seconds=dt, per_s=n / dt)))
+"""
+
+
+def main():
+    import jax
+
+    import jaxentry as je
+    from jaxentry import aero
+
+    top = int(sys.argv[1]) if len(sys.argv) > 1 else 4
+    veh = je.Vehicle.from_ballistic_coefficient(100.0, aero.Constant(0.3, 1.0), nose_radius=0.5)
+    opts = je.MetricsOptions(rtol=1e-8, atol=1e-10, max_events=4)
+    rng = np.random.default_rng(0)
+    rows = []
+    for k in range(2, top + 1):
+        n = 10**k
+        e = je.EntryState.from_degrees(120e3, rng.uniform(6500, 7500, n), rng.uniform(-20, -5, n))
+        t = time.perf_counter()
+        r = je.sweep(je.planets.EARTH, veh, e, batch_size=64, chunks_per_call=4, options=opts)
+        dt = time.perf_counter() - t
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        rows.append(dict(n=n, seconds=dt, per_s=n / dt, peak_rss_mib=rss,
+                         ok=int(np.sum(r.outputs.status == je.Status.HIT_FLOOR))))  # fmt: skip
+        print(rows[-1], flush=True)
+    # NaN robustness cost: the largest N with one bad element, against the clean run
+    n = rows[-1]["n"]
+    e = je.EntryState.from_degrees(120e3, rng.uniform(6500, 7500, n), rng.uniform(-20, -5, n))
+    t = time.perf_counter()
+    clean = je.sweep(je.planets.EARTH, veh, e, batch_size=64, chunks_per_call=4, options=opts)
+    t_clean = time.perf_counter() - t
+    lift = np.full(n, 0.3)
+    lift[n // 2] = np.nan
+    bad_veh = je.Vehicle(veh.area_over_mass, aero.Constant(lift, 1.0), nose_radius=0.5)
+    t = time.perf_counter()
+    bad = je.sweep(je.planets.EARTH, bad_veh, e, in_axes=(None, 0, 0), batch_size=64,
+                   chunks_per_call=4, options=opts)  # fmt: skip
+    t_bad = time.perf_counter() - t
+    t = time.perf_counter()  # the batched-vehicle kernel, clean, for a like-for-like time
+    clean_veh = je.Vehicle(veh.area_over_mass, aero.Constant(np.full(n, 0.3), 1.0), nose_radius=0.5)
+    je.sweep(je.planets.EARTH, clean_veh, e, in_axes=(None, 0, 0), batch_size=64,
+             chunks_per_call=4, options=opts)  # fmt: skip
+    t_clean_b = time.perf_counter() - t
+    others = np.arange(n) != n // 2
+    nan_row = dict(
+        n=n, seconds_clean=t_clean_b, seconds_clean_shared_vehicle=t_clean, seconds_one_nan=t_bad,
+        extra_fraction=t_bad / t_clean_b - 1.0,
+        bad_status=je.Status(int(bad.outputs.status[n // 2])).name,
+        others_bit_identical=bool(np.array_equal(
+            bad.outputs.peak_load_factor[others], clean.outputs.peak_load_factor[others])),
+    )  # fmt: skip
+    print(nan_row, flush=True)
+    dev_rows = []
+    for d in (1, 2, 4):
+        env = dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={d}")
+        out = subprocess.run([sys.executable, "-c", CHILD, "2048"], env=env,
+                             capture_output=True, text=True, check=True)  # fmt: skip
+        dev_rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+        print(dev_rows[-1], flush=True)
+    res = dict(
+        throughput_vs_n=rows, nan_robustness=nan_row, throughput_vs_devices=dev_rows,
+        settings=dict(rtol=1e-8, atol=1e-10, max_events=4, batch_size=64, chunks_per_call=4,
+                      first_n_includes_compile=True,
+                      note="2 CPU cores shared with other agents' jobs; one run each"),
+        device=str(jax.devices()[0]),
+    )  # fmt: skip
+    with open("benchmarks/results/scaling.json", "w") as f:
+        json.dump(res, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+"""``jaxentry corridor``: entry or aerocapture corridor against entry speed."""
+
+from __future__ import annotations
+
+import json
+
+import jax.numpy as jnp
+import numpy as np
+
+from ._cli_common import apply_config, planet
+from ._corridor import KINDS, LIMITS, corridor
+from ._output import render
+from ._vehicle import Vehicle
+from .aero import Constant
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "corridor",
+        help="entry / aerocapture corridor bounds against entry speed and L/D",
+        description="Overshoot (lift down) and undershoot (lift up) bounds in entry "
+        "flight-path angle for every entry speed and L/D; writes CSV or JSON and a figure.",
+    )
+    p.add_argument("--config", help="TOML file with any of these options (flags win)")
+    p.add_argument("--planet", default="earth")
+    p.add_argument("--altitude", type=float, default=120e3, help="interface altitude")
+    p.add_argument("--speeds", type=float, nargs=3, default=[10000.0, 12000.0, 3],
+                   metavar=("MIN", "MAX", "N"))  # fmt: skip
+    p.add_argument("--lift-to-drag", type=float, nargs="+", default=[0.3])
+    p.add_argument("--ballistic-coefficient", type=float, default=100.0)
+    p.add_argument("--drag-coefficient", type=float, default=1.0)
+    p.add_argument("--nose-radius", type=float, default=0.5)
+    p.add_argument("--kind", choices=KINDS, default="entry")
+    p.add_argument("--limit", choices=LIMITS, default="load_factor")
+    p.add_argument("--limit-value", type=float, default=10.0)
+    p.add_argument("--target-apoapsis", type=float, default=None)
+    p.add_argument("--tol-deg", type=float, default=1e-6)
+    p.add_argument("--rtol", type=float, default=1e-9)
+    p.add_argument("--output", default="corridor.csv", help=".csv or .json path")
+    p.add_argument("--figure", default=None, help="PNG path: corridor against speed")
+    p.set_defaults(func=run, parser=p)
+
+
+def run(args) -> int:
+    apply_config(args, args.parser)
+    pl = planet(args.planet)
+    s0, s1, ns = args.speeds
+    speeds = np.linspace(s0, s1, int(ns))
+    lds = np.asarray(args.lift_to_drag, float)
+    v, ld = (a.ravel() for a in np.meshgrid(speeds, lds))
+    cd = args.drag_coefficient
+    veh = Vehicle.from_ballistic_coefficient(
+        args.ballistic_coefficient, Constant(jnp.asarray(ld * cd), cd), nose_radius=args.nose_radius
+    )
+    c = corridor(
+        pl, veh, args.altitude, jnp.asarray(v), kind=args.kind, limit=args.limit,
+        limit_value=args.limit_value, target_apoapsis=args.target_apoapsis,
+        tol_deg=args.tol_deg, in_axes=(None, 0, 0, 0), rtol=args.rtol, atol=args.rtol * 1e-2,
+    )  # fmt: skip
+    rows = [
+        {
+            "speed": float(v[i]),
+            "lift_to_drag": float(ld[i]),
+            "overshoot_deg": float(c.overshoot_deg[i]),
+            "undershoot_deg": float(c.undershoot_deg[i]),
+            "width_deg": float(c.width_deg[i]),
+            "overshoot_status": int(c.overshoot_status[i]),
+            "undershoot_status": int(c.undershoot_status[i]),
+        }
+        for i in range(v.size)
+    ]
+    with open(args.output, "w") as f:
+        if args.output.endswith(".json"):
+            json.dump(json.loads(render(rows, "json")), f, indent=1)
+        else:
+            f.write(render(rows, "csv"))
+    print(render(rows, "table"), end="")
+    print(f"wrote {args.output}")
+    if args.figure:
+        _figure(rows, args.figure)
+        print(f"wrote {args.figure}")
+    return 0
+
+
+def _figure(rows, path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for ld in sorted({r["lift_to_drag"] for r in rows}):
+        rs = [r for r in rows if r["lift_to_drag"] == ld]
+        sp = [r["speed"] for r in rs]
+        (line,) = ax.plot(sp, [r["overshoot_deg"] for r in rs], "-o", label=f"L/D {ld:g}")
+        ax.plot(sp, [r["undershoot_deg"] for r in rs], "--s", color=line.get_color())
+    ax.set_xlabel("entry speed [length/time]")
+    ax.set_ylabel("entry flight-path angle [deg]")
+    ax.set_title("Corridor: overshoot (solid) and undershoot (dashed)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
