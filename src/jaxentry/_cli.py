@@ -9,9 +9,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import _cli_fit, _cli_paper
+from . import _cli_corridor, _cli_fit, _cli_paper, _cli_sweep
 
-_COMMANDS = [_cli_paper.register, _cli_fit.register]
+_COMMANDS = [
+    _cli_paper.register,
+    _cli_fit.register,
+    _cli_sweep.register,
+    _cli_corridor.register,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
