@@ -7,6 +7,7 @@ import numpy as np
 from . import paper
 from ._exact import solve_exact
 from ._output import FORMATS, render
+from ._series import solve_series
 
 
 def register(sub) -> None:
@@ -14,35 +15,87 @@ def register(sub) -> None:
         "paper",
         help="reproduce the paper's Tables 1-4 (printed vs jaxentry)",
         description="For each of the paper's tables: the printed exact column beside "
-        "jaxentry's exact solve, and their difference (deg, ft/s).",
+        "jaxentry's exact solve, and their difference (deg, ft/s); then the printed series "
+        "column beside jaxentry's series of order 2 (the paper's (19)-(20)) and of a higher "
+        "order, each with its difference from jaxentry's exact solve.",
     )
     p.add_argument("--format", choices=FORMATS, default="table")
     p.add_argument("--variant", choices=paper.VARIANTS, default="reproduced")
     p.add_argument("--tables", type=int, nargs="+", default=list(paper.CASES), metavar="N")
+    p.add_argument("--order", type=int, default=6, help="the higher series order shown (default 6)")
+    p.add_argument(
+        "--series-equations",
+        choices=("reduced", "full"),
+        default="reduced",
+        help="equations the series expands (default: the paper's reduced (7a), (7b))",
+    )
+    p.add_argument("--no-series", action="store_true", help="only the exact columns")
     p.set_defaults(func=run)
 
 
-def paper_rows(n: int, variant: str = "reproduced") -> list[dict]:
-    """Rows of table ``n``: printed exact column, jaxentry's exact solve, differences."""
+_EXACT_KEYS = (
+    "table",
+    "altitude_ft",
+    "printed_theta_deg",
+    "exact_theta_deg",
+    "d_theta_deg",
+    "printed_v_fps",
+    "exact_v_fps",
+    "d_v_fps",
+)
+
+
+def paper_rows(
+    n: int,
+    variant: str = "reproduced",
+    *,
+    series: bool = True,
+    order: int = 6,
+    series_equations: str = "reduced",
+) -> list[dict]:
+    """Rows of table ``n``: printed exact column, jaxentry's exact solve, differences.
+
+    With ``series``: the printed series column and jaxentry's series (of
+    ``series_equations``) of order 2 and ``order``, each with its difference from
+    jaxentry's exact solve (``d_*`` = column - exact).
+    """
+    if not isinstance(order, int) or order < 1:
+        raise ValueError(f"order must be an int >= 1; got {order!r}")
     planet, vehicle, entry, altitudes = paper.case(n, variant=variant)
     tab = paper.table(n)
     tr = solve_exact(planet, vehicle, entry, altitudes=altitudes)
     theta = np.asarray(tr.theta_deg)
     speed = np.asarray(tr.speed)
+    series_cols = {}
+    if series:
+        for k in dict.fromkeys((2, order)):
+            sr = solve_series(
+                planet, vehicle, entry, altitudes=altitudes, order=k, equations=series_equations
+            )
+            series_cols[k] = (np.asarray(sr.theta_deg), np.asarray(sr.speed))
     rows = []
     for i, h in enumerate(altitudes):
-        rows.append(
-            {
-                "table": n,
-                "altitude_ft": float(h),
-                "printed_theta_deg": float(tab.exact_theta_deg[i]),
-                "exact_theta_deg": float(theta[i]),
-                "d_theta_deg": float(theta[i] - tab.exact_theta_deg[i]),
-                "printed_v_fps": float(tab.exact_speed[i]),
-                "exact_v_fps": float(speed[i]),
-                "d_v_fps": float(speed[i] - tab.exact_speed[i]),
-            }
-        )
+        row = {
+            "table": n,
+            "altitude_ft": float(h),
+            "printed_theta_deg": float(tab.exact_theta_deg[i]),
+            "exact_theta_deg": float(theta[i]),
+            "d_theta_deg": float(theta[i] - tab.exact_theta_deg[i]),
+            "printed_v_fps": float(tab.exact_speed[i]),
+            "exact_v_fps": float(speed[i]),
+            "d_v_fps": float(speed[i] - tab.exact_speed[i]),
+        }
+        if series:
+            row["printed_series_theta_deg"] = float(tab.series_theta_deg[i])
+            row["printed_series_v_fps"] = float(tab.series_speed[i])
+            row["d_printed_series_theta_deg"] = float(tab.series_theta_deg[i] - theta[i])
+            row["d_printed_series_v_fps"] = float(tab.series_speed[i] - speed[i])
+            for k, (th, v) in series_cols.items():
+                row[f"series{k}_theta_deg"] = float(th[i])
+                row[f"series{k}_v_fps"] = float(v[i])
+                row[f"d_series{k}_theta_deg"] = float(th[i] - theta[i])
+                row[f"d_series{k}_v_fps"] = float(v[i] - speed[i])
+        rows.append(row)
     return rows
 
 
@@ -50,11 +103,22 @@ def run(args) -> int:
     out = []
     all_rows = []
     for n in args.tables:
-        rows = paper_rows(n, args.variant)
+        rows = paper_rows(
+            n,
+            args.variant,
+            series=not args.no_series,
+            order=args.order,
+            series_equations=args.series_equations,
+        )
         all_rows += rows
         if args.format == "table":
             title = f"\nTable {n}. {paper.describe(n, args.variant)}"
-            out.append(render(rows, "table", title=title))
+            exact = [{k: r[k] for k in _EXACT_KEYS} for r in rows]
+            out.append(render(exact, "table", title=title))
+            if not args.no_series:
+                keys = ["altitude_ft"] + [k for k in rows[0] if k not in _EXACT_KEYS]
+                title = f"Table {n}, series (reduced equations; d_* = column - jaxentry exact):"
+                out.append(render([{k: r[k] for k in keys} for r in rows], "table", title=title))
     if args.format != "table":
         out.append(render(all_rows, args.format))
     print("".join(out), end="")
