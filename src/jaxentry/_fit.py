@@ -256,8 +256,7 @@ def fit_lift_program(
         total += len(hist) - 1
         converged = conv
     # final residual with the last stage's model
-    res = _residual_fn(where, unravel, stages[-1], False, kw)
-    r, ok = jax.jit(res)(x, args)
+    _, (r, ok) = _cached_jacobian(where, unravel, stages[-1], kw)(jnp.asarray(x), args)
     r = np.asarray(r)
     n = target.speed.shape[0]
     fitted = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
@@ -277,8 +276,18 @@ def fit_lift_program(
     )
 
 
-def _lm(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gtol, method, lr):
-    """Levenberg-Marquardt (Nielsen's damping update, Marquardt column scaling)."""
+_JAC_CACHE: dict = {}
+
+
+def _cached_jacobian(where, unravel, model, kw):
+    """The jitted (J, (r, ok)) function, reused between calls with the same structure."""
+    try:
+        key = (where, unravel, model, tuple(sorted(kw.items())))
+        hash(key)
+    except TypeError:
+        key = None
+    if key is not None and key in _JAC_CACHE:
+        return _JAC_CACHE[key]
     res = _residual_fn(where, unravel, model, True, kw)
 
     def with_aux(x, a):
@@ -286,6 +295,16 @@ def _lm(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gtol, 
         return r, (r, ok)
 
     jac = eqx.filter_jit(jax.jacfwd(with_aux, has_aux=True))
+    if key is not None:
+        if len(_JAC_CACHE) > 32:
+            _JAC_CACHE.clear()
+        _JAC_CACHE[key] = jac
+    return jac
+
+
+def _lm(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gtol, method, lr):
+    """Levenberg-Marquardt (Nielsen's damping update, Marquardt column scaling)."""
+    jac = _cached_jacobian(where, unravel, model, kw)
     J, (r, _) = jac(x, args)
     J, r, x = np.asarray(J), np.asarray(r), np.asarray(x)
     f = 0.5 * float(r @ r)
