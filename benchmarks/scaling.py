@@ -65,6 +65,16 @@ def main():
     lift = np.full(n, 0.3)
     lift[n // 2] = np.nan
     bad_veh = je.Vehicle(veh.area_over_mass, aero.Constant(lift, 1.0), nose_radius=0.5)
+    clean_veh = je.Vehicle(veh.area_over_mass, aero.Constant(np.full(n, 0.3), 1.0), nose_radius=0.5)
+    je.sweep(
+        je.planets.EARTH,
+        clean_veh,
+        e,
+        in_axes=(None, 0, 0),
+        batch_size=64,
+        chunks_per_call=4,
+        options=opts,
+    )  # fmt: skip  (compiles the batched-vehicle kernel)
     t = time.perf_counter()
     bad = je.sweep(je.planets.EARTH, bad_veh, e, in_axes=(None, 0, 0), batch_size=64,
                    chunks_per_call=4, options=opts)  # fmt: skip

@@ -207,9 +207,13 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     def f(gb):
         return _residual(gb[0], gb[1], spec)[0]
 
-    d_gamma, d_b = eqx.filter_grad(f)((gamma, b))
-    scale = -g_out / d_gamma
-    return jtu.tree_map(lambda d: scale * d, d_b)
+    # a bound that was not found (NaN) gets a zero cotangent, not a NaN that would spread
+    # through shared leaves of a batch
+    found = jnp.isfinite(gamma)
+    d_gamma, d_b = eqx.filter_grad(f)((jnp.where(found, gamma, spec.lo), b))
+    use = found & jnp.isfinite(d_gamma) & (d_gamma != 0)
+    scale = jnp.where(use, -g_out / jnp.where(use, d_gamma, 1.0), 0.0)
+    return jtu.tree_map(lambda d: jnp.where(use, scale * d, 0.0), d_b)
 
 
 def _one(common, per_bound, spec: _Spec):
