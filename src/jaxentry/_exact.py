@@ -17,9 +17,18 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Array, ArrayLike, Float
 
-from ._dynamics import check_equations, time_vector_field
+from ._dynamics import check_equations
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._segments import (
+    RUNNING,
+    end_status,
+    initial_state,
+    input_ok,
+    integrate,
+    root_tolerance,
+    sanitise,
+)
 from ._state import EntryState
 from ._status import Status
 from ._trajectory import Trajectory
@@ -28,7 +37,8 @@ from ._vehicle import Vehicle
 
 __all__ = ["solve_exact", "ExactOptions"]
 
-_RUNNING = -1
+_RUNNING = RUNNING
+_sanitise = sanitise  # kept for modules importing it from here
 
 
 class ExactOptions(eqx.Module):
@@ -41,7 +51,6 @@ class ExactOptions(eqx.Module):
     adjoint: diffrax.AbstractAdjoint = eqx.field(static=True)
     equations: str = eqx.field(static=True)
     dtmax: float | None = eqx.field(static=True)
-    dtmin: float = eqx.field(static=True)
     n_dense: int | None = eqx.field(static=True)
 
 
@@ -113,7 +122,6 @@ def solve_exact(
         adjoint=diffrax.RecursiveCheckpointAdjoint() if adjoint is None else adjoint,
         equations=equations,
         dtmax=None if dtmax is None else float(dtmax),
-        dtmin=max(1e-11, 100 * float(jnp.finfo(jnp.result_type(float)).eps)),
         n_dense=dense,
     )
     problem = EntryProblem(planet, vehicle, entry)
@@ -161,36 +169,6 @@ def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude):
                 raise ValueError("times must be strictly increasing")
 
 
-def _input_ok(problem: EntryProblem, alts, ts, floor):
-    e = problem.entry
-    ok = jnp.isfinite(e.speed) & (e.speed > 0)
-    ok &= jnp.isfinite(e.altitude) & (e.altitude >= 0) & (e.altitude > floor)
-    ok &= jnp.isfinite(e.flight_path_angle) & (jnp.abs(e.flight_path_angle) <= jnp.pi / 2)
-    ok &= jnp.isfinite(problem.vehicle.area_over_mass) & (problem.vehicle.area_over_mass > 0)
-    if alts is not None:
-        ok &= jnp.all(jnp.isfinite(alts)) & (alts[0] <= e.altitude) & (alts[-1] > floor)
-        if alts.shape[0] > 1:
-            ok &= jnp.all(jnp.diff(alts) < 0)
-    if ts is not None:
-        ok &= jnp.all(jnp.isfinite(ts)) & jnp.all(ts >= 0)
-        if ts.shape[0] > 1:
-            ok &= jnp.all(jnp.diff(ts) > 0)
-    return ok
-
-
-def _sanitise(problem: EntryProblem, ok):
-    """Replace the entry state of invalid inputs by a benign one (it is never integrated)."""
-    e = problem.entry
-    safe = EntryState(
-        jnp.where(ok, e.altitude, 1.0),
-        jnp.where(ok, e.speed, 1.0),
-        jnp.where(ok, e.flight_path_angle, -0.1),
-    )
-    am = jnp.where(ok, problem.vehicle.area_over_mass, 1.0)
-    problem = eqx.tree_at(lambda p: p.entry, problem, safe)
-    return eqx.tree_at(lambda p: p.vehicle.area_over_mass, problem, am)
-
-
 class _EventArgs(eqx.Module):
     problem: EntryProblem
     r_target: Array
@@ -216,9 +194,7 @@ def _cond_speed(t, y, args, **kwargs):
 
 
 def _event() -> diffrax.Event:
-    # root-finder tolerances follow the working precision (float64 by default)
-    eps = float(jnp.finfo(jnp.result_type(float)).eps)
-    tol = max(1e-12, 1e3 * eps)
+    tol = root_tolerance()
     return diffrax.Event(
         [_cond_target, _cond_floor, _cond_skip, _cond_speed],
         root_finder=optx.Newton(rtol=tol, atol=1e-2 * tol),
@@ -230,67 +206,19 @@ _EVENT_STATUS = (_RUNNING, Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEE
 
 
 def _integrate(args: _EventArgs, t0, t1, y0, opts: ExactOptions, ts=None):
-    """One diffeqsolve; returns (solution, saved ts, saved ys, final t, final y)."""
-
-    def vf(t, y, a):
-        return time_vector_field(t, y, a.problem, opts.equations)
-
-    controller = diffrax.PIDController(
-        rtol=opts.rtol, atol=opts.atol, dtmin=opts.dtmin, force_dtmin=False, dtmax=opts.dtmax
-    )
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(vf),
-        opts.solver,
-        t0=t0,
-        t1=t1,
-        dt0=None,
-        y0=y0,
-        args=args,
-        saveat=diffrax.SaveAt(t1=True)
-        if ts is None
-        else diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts), diffrax.SubSaveAt(t1=True)]),
-        stepsize_controller=controller,
-        event=_event(),
-        max_steps=opts.max_steps,
-        adjoint=opts.adjoint,
-        throw=False,
-    )
-    if ts is None:
-        return sol, None, None, sol.ts[-1], sol.ys[-1]
-    return sol, sol.ts[0], sol.ys[0], sol.ts[1][-1], sol.ys[1][-1]
+    return integrate(_event(), args, t0, t1, y0, opts, ts)
 
 
 def _end_status(sol, y):
-    """Status of a segment's end: _RUNNING if the target was hit, else why it stopped."""
-    mask = sol.event_mask
-    status = jnp.asarray(_RUNNING)
-    for m, code in zip(mask[::-1], _EVENT_STATUS[::-1], strict=True):
-        status = jnp.where(m, code, status)
-    any_event = mask[0] | mask[1] | mask[2] | mask[3]
-    res = sol.result
-    failed = (res != diffrax.RESULTS.successful) & (res != diffrax.RESULTS.event_occurred)
-    status = jnp.where(any_event, status, Status.TIME_LIMIT)
-    status = jnp.where(res == diffrax.RESULTS.max_steps_reached, Status.MAX_STEPS, status)
-    other = failed & (res != diffrax.RESULTS.max_steps_reached)
-    status = jnp.where(other, Status.SOLVER_FAILED, status)
-    status = jnp.where(jnp.all(jnp.isfinite(y)), status, Status.NONFINITE)
-    return status
+    return end_status(sol, y, _EVENT_STATUS)
 
 
 @eqx.filter_jit
 def _solve(problem, alts, ts, floor, skip, vmin, tmax, opts: ExactOptions) -> Trajectory:
-    ok = _input_ok(problem, alts, ts, floor)
-    problem = _sanitise(problem, ok)
+    ok = input_ok(problem, alts, ts, floor)
+    problem = sanitise(problem, ok)
     nd = problem
-    y0 = jnp.stack(
-        [
-            nd.r_entry,
-            nd.v_entry,
-            problem.entry.flight_path_angle,
-            jnp.zeros_like(nd.r_entry),
-            jnp.zeros_like(nd.r_entry),
-        ]
-    )
+    y0 = initial_state(problem)
     t_max = jnp.where(ok, nd.t_of_time(tmax), 0.0)
     args = _EventArgs(
         problem,

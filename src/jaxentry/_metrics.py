@@ -32,9 +32,9 @@ import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
 from ._dynamics import check_equations, time_vector_field
-from ._exact import _input_ok, _sanitise
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._segments import RUNNING, end_status, initial_state, input_ok, integrate, sanitise
 from ._state import EntryState
 from ._status import Status
 from ._validate import as_float, check_finite, check_positive, check_range
@@ -50,7 +50,7 @@ __all__ = [
     "keplerian_apsides",
 ]
 
-_RUNNING = -1
+_RUNNING = RUNNING
 #: Statuses that are a normal end of a flight (every metric is defined).
 NORMAL_END = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED, Status.TIME_LIMIT)
 
@@ -303,49 +303,22 @@ def _make_event(equations: str) -> diffrax.Event:
 
 # event indices
 _FLOOR, _EXIT, _SPEED, _LOAD, _HEAT, _PERI, _APEX = range(7)
-_TERMINAL_STATUS = {_FLOOR: Status.HIT_FLOOR, _EXIT: Status.SKIPPED_OUT, _SPEED: Status.MIN_SPEED}
+
+
+_CODES = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED) + (_RUNNING,) * 4
 
 
 def _segment(args: _Args, t0, t1, y0, opts: MetricsOptions):
-    def vf(t, y, a):
-        return time_vector_field(t, y, a.problem, opts.equations)
-
-    controller = diffrax.PIDController(
-        rtol=opts.rtol, atol=opts.atol, dtmin=1e-11, force_dtmin=False, dtmax=opts.dtmax
-    )
-    sol = diffrax.diffeqsolve(
-        diffrax.ODETerm(vf),
-        opts.solver,
-        t0=t0,
-        t1=t1,
-        dt0=None,
-        y0=y0,
-        args=args,
-        saveat=diffrax.SaveAt(t1=True),
-        stepsize_controller=controller,
-        event=_make_event(opts.equations),
-        max_steps=opts.max_steps,
-        adjoint=opts.adjoint,
-        throw=False,
-    )
-    return sol, sol.ts[-1], sol.ys[-1]
+    sol, _, _, t_fin, y_fin = integrate(_make_event(opts.equations), args, t0, t1, y0, opts)
+    return sol, t_fin, y_fin
 
 
 def _segment_status(sol, y):
-    """(status code or _RUNNING, one-hot event mask)."""
+    """(status code or _RUNNING, event mask of a successful solve)."""
     mask = jnp.stack([jnp.asarray(m) for m in sol.event_mask])
     res = sol.result
-    status = jnp.asarray(_RUNNING)
-    for i, code in _TERMINAL_STATUS.items():
-        status = jnp.where(mask[i], code, status)
-    any_event = jnp.any(mask)
-    status = jnp.where(any_event, status, Status.TIME_LIMIT)
-    status = jnp.where(res == diffrax.RESULTS.max_steps_reached, Status.MAX_STEPS, status)
     ok = (res == diffrax.RESULTS.successful) | (res == diffrax.RESULTS.event_occurred)
-    other = ~ok & (res != diffrax.RESULTS.max_steps_reached)
-    status = jnp.where(other, Status.SOLVER_FAILED, status)
-    status = jnp.where(jnp.all(jnp.isfinite(y)), status, Status.NONFINITE)
-    return status, mask & ok
+    return end_status(sol, y, _CODES), mask & ok
 
 
 class _Acc(eqx.Module):
@@ -382,17 +355,9 @@ def _metrics_core(
 ):
     """The metrics solve. ``stop_at_apex`` (a traced bool allowed) ends the flight at the
     first apex after a periapsis, with ``Status.TIME_LIMIT`` (corridor work needs no more)."""
-    ok = _input_ok(problem, None, None, floor)
-    problem = _sanitise(problem, ok)
-    y0 = jnp.stack(
-        [
-            problem.r_entry,
-            problem.v_entry,
-            problem.entry.flight_path_angle,
-            jnp.zeros_like(problem.r_entry),
-            jnp.zeros_like(problem.r_entry),
-        ]
-    )
+    ok = input_ok(problem, None, None, floor)
+    problem = sanitise(problem, ok)
+    y0 = initial_state(problem)
     t_max = jnp.where(ok, problem.t_of_time(tmax), 0.0)
     r_interface = problem.r_of_altitude(interface)
     args = _Args(
