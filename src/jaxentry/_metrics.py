@@ -32,6 +32,7 @@ import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
 from ._dynamics import check_equations, time_vector_field
+from ._exact import DEFAULT_ADJOINT
 from ._planet import Planet
 from ._problem import EntryProblem
 from ._segments import RUNNING, end_status, initial_state, input_ok, integrate, sanitise
@@ -84,9 +85,7 @@ class MetricsOptions:
     dtmax: float | None = None
     max_events: int = 8
     stop_at_apex: bool = False
-    adjoint: diffrax.AbstractAdjoint = dataclasses.field(
-        default_factory=diffrax.RecursiveCheckpointAdjoint
-    )
+    adjoint: diffrax.AbstractAdjoint = DEFAULT_ADJOINT
 
     def __post_init__(self):
         check_equations(self.equations)
