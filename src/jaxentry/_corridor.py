@@ -216,18 +216,42 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     return jtu.tree_map(lambda d: jnp.where(use, scale * d, 0.0), d_b)
 
 
-def _one(common, per_bound, spec: _Spec):
-    b = _Bound(*common, *per_bound)
-    gamma, status, resid = _bisect(b, spec)
-    return _attach(b, jax.lax.stop_gradient(gamma), spec), status, resid
+def _batched(f, inner_axes, n_extra: int):
+    """vmap ``f(common, per_bound, *extra)`` over the two bounds, then over the batch."""
+    if inner_axes is not None:
+        f = jax.vmap(f, in_axes=(inner_axes, None) + (0,) * n_extra)
+    return jax.vmap(f, in_axes=(None, 0) + (0,) * n_extra)
 
 
 @eqx.filter_jit
+def _find_bounds(common, per_bound, spec: _Spec, inner_axes):
+    """The bisection (no derivatives): its compilation is shared by plain and grad calls."""
+
+    def one(c, p):
+        return _bisect(_Bound(*c, *p), spec)
+
+    return _batched(one, inner_axes, 0)(common, per_bound)
+
+
+@eqx.filter_jit
+def _attach_bounds(common, per_bound, gamma, spec: _Spec, inner_axes):
+    """The found bounds with their implicit derivatives (identity in the forward pass)."""
+
+    def one(c, p, g):
+        return _attach(_Bound(*c, *p), g, spec)
+
+    return _batched(one, inner_axes, 1)(common, per_bound, gamma)
+
+
 def _solve_bounds(common, per_bound, spec: _Spec, inner_axes):
-    f = _one
-    if inner_axes is not None:
-        f = jax.vmap(f, in_axes=(inner_axes, None, None))
-    return jax.vmap(f, in_axes=(None, 0, None))(common, per_bound, spec)
+    # Two compiled calls: the bisection sees no tracers of an outer jax.grad (it is run on
+    # stopped values, so it reuses the compilation of a plain call), and only the cheap
+    # attachment is differentiated, its backward pass being one reverse-mode solve.
+    found = _find_bounds(
+        jax.lax.stop_gradient(common), jax.lax.stop_gradient(per_bound), spec, inner_axes
+    )
+    gamma, status, resid = found
+    return _attach_bounds(common, per_bound, gamma, spec, inner_axes), status, resid
 
 
 def corridor(

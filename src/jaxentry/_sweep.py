@@ -116,8 +116,10 @@ def split_batch(tree: PyTree, in_axes: PyTree) -> tuple[PyTree, PyTree, int | No
         return batched, shared, None
 
     def bcast(x):
-        x = np.asarray(x)
-        return np.broadcast_to(x, (n,)) if x.ndim == 0 else x
+        # traced leaves (under jax.grad of a corridor) stay traced; the rest go to numpy
+        xp = jnp if isinstance(x, jax.core.Tracer) else np
+        x = xp.asarray(x)
+        return xp.broadcast_to(x, (n,)) if x.ndim == 0 else x
 
     return jtu.tree_map(bcast, batched), shared, n
 
