@@ -127,11 +127,21 @@ def test_peak_is_a_stationary_point_not_a_grid_value(lifting_case):
         assert load(t + dt) < float(m.peak_load_factor)
 
 
-def test_allen_eggers_steep_ballistic_entry():
+@pytest.fixture(scope="module")
+def ballistic_batch():
+    """One vmapped solve: a steep ballistic entry (no nose radius) and a NaN entry speed."""
+    veh = je.Vehicle.from_ballistic_coefficient(300.0, aero.Constant(0.0, 1.0))
+    e = je.EntryState(
+        jnp.array([150e3, 150e3]), jnp.array([11000.0, jnp.nan]), jnp.deg2rad(-60.0) * jnp.ones(2)
+    )
+    return jax.vmap(lambda ee: je.metrics(EARTH, veh, ee))(e)
+
+
+def test_allen_eggers_steep_ballistic_entry(ballistic_batch):
     """n_max = V_e^2 sin|gamma_e| / (2 e H g0) at V = V_e e^(-1/2), gravity neglected."""
     v_e, gam, H = 11000.0, 60.0, 7200.0
-    veh = je.Vehicle.from_ballistic_coefficient(300.0, aero.Constant(0.0, 1.0))
-    m = je.metrics(EARTH, veh, je.EntryState.from_degrees(150e3, v_e, -gam))
+    m = jax.tree.map(lambda x: x[0], ballistic_batch)
+    assert int(m.status) == je.Status.HIT_FLOOR
     n_ae = v_e**2 * math.sin(math.radians(gam)) / (2 * math.e * H * G0)
     v_ae = v_e * math.exp(-0.5)
     # gravity adds about (g sin(gamma) / deceleration) ~ 1 % at these numbers
@@ -143,7 +153,8 @@ def test_allen_eggers_steep_ballistic_entry():
     h_ae = H * math.log(float(EARTH.atmosphere.rho0) / rho_pk)
     assert abs(float(m.peak_load_altitude) - h_ae) < 0.02 * H
     # no nose radius: heating is NaN (documented), the rest is finite
-    assert np.isnan(float(m.peak_heat_rate)) and np.isfinite(float(m.downrange))
+    assert np.isnan(float(m.peak_heat_rate)) and np.isnan(float(m.heat_load))
+    assert np.isfinite(float(m.downrange))
 
 
 def test_keplerian_apsides_vis_viva():
@@ -187,15 +198,12 @@ def test_skip_outcomes():
     assert int(m3.outcome) == je.Outcome.CAPTURED and float(m3.capture_margin) < 0
 
 
-def test_invalid_and_nonfinite_inputs_get_a_status():
-    veh = _lifting()
-    e = je.EntryState(
-        jnp.array([120e3, 120e3]), jnp.array([7500.0, jnp.nan]), jnp.array([-0.1, -0.1])
-    )
-    m = jax.vmap(lambda ee: je.metrics(EARTH, veh, ee))(e)
+def test_invalid_and_nonfinite_inputs_get_a_status(ballistic_batch):
+    m = ballistic_batch
     assert int(m.status[1]) == je.Status.INVALID_INPUT
     assert int(m.outcome[1]) == je.Outcome.FAILED and np.isnan(float(m.peak_load_factor[1]))
     assert int(m.status[0]) == je.Status.HIT_FLOOR and np.isfinite(float(m.peak_load_factor[0]))
+    veh = _lifting()
     with pytest.raises(ValueError, match="entry.speed"):
         je.metrics(EARTH, veh, je.EntryState(120e3, -1.0, -0.1))
     with pytest.raises(ValueError, match="max_events"):

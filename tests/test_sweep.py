@@ -30,10 +30,17 @@ def _entries(n, seed=0):
     return je.EntryState.from_degrees(120e3, rng.uniform(6500, 7500, n), rng.uniform(-20, -5, n))
 
 
+def _sweep(vehicle, entry):
+    # the vehicle is batched too (in_axes), so that the clean and the poisoned sweeps
+    # below share one compiled kernel
+    return je.sweep(EARTH, vehicle, entry, in_axes=(None, 0, 0), batch_size=8,
+                    chunks_per_call=2, options=OPTS)  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def clean():
     e = _entries(40)
-    return e, je.sweep(EARTH, _vehicle(), e, batch_size=8, chunks_per_call=2, options=OPTS)
+    return e, _sweep(_vehicle(np.full(40, 0.3)), e)
 
 
 def test_sweep_equals_elementwise_metrics_and_does_not_recompile(clean):
@@ -41,13 +48,9 @@ def test_sweep_equals_elementwise_metrics_and_does_not_recompile(clean):
     assert r.n == 40 and r.outputs.peak_load_factor.shape == (40,)
     size = _kernel._cached._cache_size()
     # a different N, not a multiple of the call size: same compiled kernel
-    r2 = je.sweep(
-        EARTH,
-        _vehicle(),
+    r2 = _sweep(
+        _vehicle(np.full(13, 0.3)),
         je.EntryState(e.altitude, e.speed[:13], e.flight_path_angle[:13]),
-        batch_size=8,
-        chunks_per_call=2,
-        options=OPTS,
     )
     assert _kernel._cached._cache_size() == size
     np.testing.assert_array_equal(r2.outputs.peak_load_factor, r.outputs.peak_load_factor[:13])
@@ -66,15 +69,7 @@ def test_one_bad_element_gets_its_status_and_leaves_the_others_bit_identical(cle
     lift = np.full(40, 0.3)
     lift[17] = np.nan  # valid input, non-finite aerodynamics during the flight
     veh = je.Vehicle(_vehicle().area_over_mass, aero.Constant(lift, 1.0), nose_radius=0.5)
-    bad = je.sweep(
-        EARTH,
-        veh,
-        je.EntryState(e.altitude, speed, e.flight_path_angle),
-        in_axes=(None, 0, 0),
-        batch_size=8,
-        chunks_per_call=2,
-        options=OPTS,
-    )
+    bad = _sweep(veh, je.EntryState(e.altitude, speed, e.flight_path_angle))
     st = bad.outputs.status
     assert st[5] == je.Status.INVALID_INPUT
     assert st[17] in (je.Status.NONFINITE, je.Status.SOLVER_FAILED)
@@ -142,11 +137,17 @@ _SHARDED = textwrap.dedent(
     a = je.sweep(je.planets.EARTH, veh, e, batch_size=4, chunks_per_call=2, options=opts)
     b = je.sweep(je.planets.EARTH, veh, e, batch_size=4, chunks_per_call=2, options=opts,
                  devices=jax.devices()[:1])
+    n_bitwise = 0
     for k, v in vars(a.outputs).items():
-        # the partitioned program may fuse differently: equal to rounding, not bitwise
-        np.testing.assert_allclose(np.asarray(v), np.asarray(getattr(b.outputs, k)),
-                                   rtol=1e-12, atol=1e-6, err_msg=k)
-    print("SHARDED_OK", len(jax.devices()))
+        x, y = np.asarray(v), np.asarray(getattr(b.outputs, k))
+        if x.dtype.kind in "biu":  # statuses, outcomes, counts: exactly equal
+            np.testing.assert_array_equal(x, y, err_msg=k)
+        else:
+            # the partitioned program may fuse differently: equal to rounding, not always
+            # bitwise; atol only for quantities that end at zero (the floor altitude)
+            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-9, err_msg=k)
+        n_bitwise += int(np.array_equal(x, y, equal_nan=True))
+    print("SHARDED_OK", len(jax.devices()), "bitwise fields", n_bitwise, len(vars(a.outputs)))
     """
 )
 
@@ -159,6 +160,7 @@ def test_sharded_sweep_equals_unsharded():
     )
     assert out.returncode == 0, out.stderr[-3000:]
     assert "SHARDED_OK 4" in out.stdout
+    print(out.stdout)
 
 
 def test_progress_bar(capsys):
