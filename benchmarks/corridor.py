@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import minimize_scalar
 
 import jaxentry as je
 from jaxentry import aero
@@ -42,11 +43,19 @@ def jax_map(n_speeds, n_ld):
     found = int(
         np.sum(np.asarray(c.overshoot_status) == 0) + np.sum(np.asarray(c.undershoot_status) == 0)
     )
+    names = {int(s): je.CorridorStatus(int(s)).name for s in je.CorridorStatus}
+    not_found = [
+        dict(speed=float(v[k]), lift_to_drag=float(ld[k]), bound=b, status=names[int(st[k])])
+        for b, st in (("overshoot", np.asarray(c.overshoot_status)),
+                      ("undershoot", np.asarray(c.undershoot_status)))
+        for k in range(v.size) if st[k] != 0
+    ]  # fmt: skip
     return (
         dict(
             n_corridors=int(v.size),
             n_bounds=2 * int(v.size),
             bounds_found=found,
+            bounds_not_found=not_found,
             seconds_first_call_with_compile=first,
             seconds_warm=warm,
             seconds_per_bound_warm=warm / (2 * v.size),
@@ -89,10 +98,19 @@ def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01):
         ground.terminal = True
         out.terminal, out.direction = True, 1
         sol = solve_ivp(rhs, (0, 5000), [H_E, v_e, math.radians(gam_deg)], method="DOP853",
-                        rtol=RTOL, atol=1e-6, events=(ground, out), dense_output=False)  # fmt: skip
-        h, v = sol.y[0], sol.y[1]
-        load = 0.5 * rho0 * np.exp(-h / H) * v**2 * am * math.hypot(cl, cd) / 9.80665
-        return float(load.max()) - N_MAX
+                        rtol=RTOL, atol=1e-6, events=(ground, out), dense_output=True)  # fmt: skip
+
+        def load(t):
+            h, v = sol.sol(t)[:2]
+            return 0.5 * rho0 * np.exp(-h / H) * v**2 * am * math.hypot(cl, cd) / 9.80665
+
+        # the peak refined on the dense output (equal precision with jaxentry's root-found
+        # peak), bracketed by the steps around the largest step value
+        i = int(np.argmax(load(sol.t)))
+        a, b = sol.t[max(i - 1, 0)], sol.t[min(i + 1, len(sol.t) - 1)]
+        pk = minimize_scalar(lambda t: -load(t), bounds=(a, b), method="bounded",
+                             options=dict(xatol=1e-9 * max(b, 1.0)))  # fmt: skip
+        return float(max(-pk.fun, load(sol.t[i]))) - N_MAX
 
     a, b, n_traj = lo, hi, 0
     while b - a > TOL_DEG:
