@@ -357,16 +357,17 @@ def _solve(problem: EntryProblem, alts, opts: SeriesOptions) -> Trajectory:
     finite = jnp.all(jnp.isfinite(y), axis=-1)
     geometric = inside & (sin_theta >= opts.min_sin_theta)
     point_ok = ok & finite & geometric
-    reached = jnp.cumprod(point_ok.astype(jnp.int32)).astype(bool)
-    first_bad = jnp.argmin(reached)  # index of the first point not reached (0 if all are)
-    all_reached = jnp.all(reached)
-    bad_finite = ~finite[first_bad]
-    status = jnp.where(
-        all_reached,
-        Status.REACHED,
-        jnp.where(bad_finite, Status.NONFINITE, Status.SERIES_INVALID),
-    )
-    status = jnp.where(ok, status, Status.INVALID_INPUT)
+    # reached[k] = all(point_ok[: k + 1]) (an explicit mask; n is small)
+    idx = jnp.arange(point_ok.shape[0])
+    reached = jnp.all(point_ok[None, :] | (idx[None, :] > idx[:, None]), axis=1)
+    # the status is the reason of the first failing point (0 = REACHED if none fails).
+    # (Built per point: a scalar jnp.where(ok, status, ...) here made XLA compiles of
+    # vmapped solves take over a minute.)
+    before = jnp.concatenate([jnp.ones((1,), bool), reached[:-1]])
+    first = before & ~reached
+    code = jnp.where(finite, int(Status.SERIES_INVALID), int(Status.NONFINITE))
+    code = jnp.where(ok, code, int(Status.INVALID_INPUT))  # then no point is reached
+    status = jnp.max(jnp.where(first, code, int(Status.REACHED)))
 
     R, T, vc = problem.length_scale, problem.time_scale, problem.speed_scale
     w_scale = jnp.sqrt(problem.density_scale) * vc**3 * T
