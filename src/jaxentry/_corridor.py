@@ -13,6 +13,9 @@ flight computed by :func:`jaxentry.metrics`:
 * **aerocapture**: the exit orbit's apoapsis altitude minus the target, flown full lift
   down (the shallow, overshoot bound) and full lift up (the steep, undershoot bound).
 
+A solve that fails inside the bracket (for example an event root find at a tangency: an
+apex exactly at the interface) is treated as infeasible, so the bound is then the nearest
+feasible angle that solved normally, within the bisection tolerance of the failure.
 Roots are found by batched bisection (a fixed number of halvings of the bracket, the same
 for every element, so that a ``vmap`` over a corridor map does no wasted iterations and a
 bracket without a sign change gives its own status instead of an error). Derivatives use
@@ -172,7 +175,10 @@ def _bisect(b: _Bound, spec: _Spec):
     def body(_, ab):
         a, c = ab  # f(a) has the sign of f(lo), f(c) that of f(hi)
         mid = 0.5 * (a + c)
-        f_mid, _ = _residual(mid, b, spec)
+        f_mid, ok_mid = _residual(mid, b, spec)
+        # a failed solve inside the bracket counts as infeasible (f > 0), so that the
+        # reported (feasible) end is always a point whose solve ended normally
+        f_mid = jnp.where(ok_mid, f_mid, jnp.inf)
         towards_hi = (f_mid > 0) == hi_positive
         return jnp.where(towards_hi, a, mid), jnp.where(towards_hi, mid, c)
 
