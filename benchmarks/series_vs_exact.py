@@ -28,7 +28,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import timed, write  # noqa: E402
 
 import jaxentry as je  # noqa: E402
-from jaxentry._series import DEFAULT_NODES  # noqa: E402
 
 
 def main() -> None:
@@ -48,7 +47,7 @@ def main() -> None:
     def exact(g):
         return je.solve_exact(planet, vehicle, state(g), altitudes=altitudes)
 
-    def series(order, nodes=DEFAULT_NODES):
+    def series(order, nodes=None):
         def one(g):
             return je.solve_series(
                 planet, vehicle, state(g), altitudes=altitudes, order=order, nodes=nodes
@@ -57,8 +56,8 @@ def main() -> None:
         return one
 
     runs = {"exact": exact} | {f"series_order_{k}": series(k) for k in args.orders}
-    # fewer quadrature nodes: its own quadrature error is reported against the default's
-    runs["series_order_2_nodes_24"] = series(2, 24)
+    # twice the default quadrature degree at order 2: the default's quadrature error
+    runs["series_order_2_nodes_48"] = series(2, 48)
     results, trajs = {}, {}
     for name, fn in runs.items():
         sweep = jax.jit(lambda g, fn=fn: jax.lax.map(fn, g, batch_size=args.batch_size))
@@ -98,9 +97,9 @@ def main() -> None:
         r["max_angle_error_deg"] = float(dth.max())
 
     if "series_order_2" in trajs:
-        a, b = trajs["series_order_2_nodes_24"], trajs["series_order_2"]
+        a, b = trajs["series_order_2"], trajs["series_order_2_nodes_48"]
         both = np.asarray(a.ok & b.ok)
-        results["series_order_2_nodes_24"]["max_speed_difference_from_48_nodes_fps"] = float(
+        results["series_order_2"]["max_speed_difference_from_48_nodes_fps"] = float(
             np.abs(np.asarray(a.speed) - np.asarray(b.speed))[both].max()
         )
 
@@ -112,9 +111,9 @@ def main() -> None:
         "entry_angles_deg": [3.0, 8.0],
         "altitudes_ft": [float(a) for a in alts],
         "exact": "solve_exact, full equations, Tsit5, rtol 1e-10, atol 1e-12",
-        "series": "solve_series, reduced equations (the paper's), 48 Chebyshev nodes "
-        "(the default) unless named otherwise",
-        "note": "2 CPU cores shared with other agents' jobs; one run; best of 2 repeats",
+        "series": "solve_series, reduced equations (the paper's), default Chebyshev degree "
+        "12 + 6 * order (24 at order 2, 48 at order 6) unless named otherwise",
+        "note": "2 CPU cores; best of 2 repeats",
         "results": results,
     }
     path = write("series_vs_exact", payload)

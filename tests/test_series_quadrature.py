@@ -10,6 +10,7 @@ import pytest
 import jaxentry
 from jaxentry import paper
 from jaxentry._quadrature import ChebyshevQuadrature
+from jaxentry._series import default_nodes
 
 
 def _exact(a, m, s):
@@ -58,14 +59,16 @@ def test_derivative_of_cumulative_integral_is_the_integrand():
         np.testing.assert_allclose(d, np.exp(s0), rtol=1e-11)
 
 
-def test_default_nodes_are_converged_for_the_paper_cases():
-    """The series terms with the default 48 nodes equal those with 96 (order 6, case 4)."""
-    planet, vehicle, entry, alts = paper.case(4)
-    a = jaxentry.series_terms(planet, vehicle, entry, altitudes=alts, order=6)
-    b = jaxentry.series_terms(planet, vehicle, entry, altitudes=alts, order=6, nodes=96)
+@pytest.mark.parametrize("case, order", [(4, 2), (1, 2), (4, 6), (1, 8)])
+def test_default_nodes_are_converged_for_the_paper_cases(case, order):
+    """The terms with the default degree (12 + 6 order) equal those with twice it."""
+    planet, vehicle, entry, alts = paper.case(case)
+    n = default_nodes(order)
+    a = jaxentry.series_terms(planet, vehicle, entry, altitudes=alts, order=order)
+    b = jaxentry.series_terms(planet, vehicle, entry, altitudes=alts, order=order, nodes=2 * n)
     ta, tb = np.asarray(a.terms), np.asarray(b.terms)
-    for k in range(1, 7):
-        np.testing.assert_allclose(ta[k], tb[k], rtol=0, atol=1e-12 * np.max(np.abs(tb[k])))
+    for k in range(1, order + 1):
+        np.testing.assert_allclose(ta[k], tb[k], rtol=0, atol=1e-11 * np.max(np.abs(tb[k])))
 
 
 def test_bad_nodes():

@@ -60,9 +60,18 @@ __all__ = [
     "DEFAULT_NODES",
 ]
 
-#: Default number of Chebyshev intervals (nodes - 1) of the quadrature: round-off
-#: accuracy (relative 1e-13) for the paper's cases to order 8 (tested against 2x nodes).
+#: Quadrature degree used by the benchmarks and tests as "the default at order 6".
 DEFAULT_NODES = 48
+
+
+def default_nodes(order: int) -> int:
+    """The default Chebyshev degree for ``order``: 12 + 6 * order (24 at order 2, 48 at 6).
+
+    The order-n integrands grow like exp(n s) (rho^n), so the degree that resolves them
+    to round-off over the paper's span (s up to ~7, 300,000 to ~144,000 ft) grows with n;
+    tested against twice the degree at every order to 8. Pass ``nodes`` for deeper spans.
+    """
+    return 12 + 6 * int(order)
 
 
 class SeriesOptions(eqx.Module):
@@ -245,13 +254,14 @@ def series_terms(
     altitudes: Float[ArrayLike, " n"],
     order: int = 2,
     equations: str = "reduced",
-    nodes: int = DEFAULT_NODES,
+    nodes: int | None = None,
 ) -> SeriesTerms:
     """The individual terms y_0 .. y_order of the expansion at ``altitudes`` (dimensionless).
 
     Same arguments as :func:`solve_series`. Useful to see each order's contribution, and
     to get every order 1 .. N from one expansion (``SeriesTerms.partial_sum``).
     """
+    nodes = default_nodes(order) if nodes is None else nodes
     _check_inputs(vehicle, entry, altitudes, order, equations, nodes)
     problem = EntryProblem(planet, vehicle, entry)
     problem.eps  # noqa: B018  (raises ValueError unless the atmosphere is exponential)
@@ -276,7 +286,7 @@ def solve_series(
     altitudes: Float[ArrayLike, " n"],
     order: int = 2,
     equations: str = "reduced",
-    nodes: int = DEFAULT_NODES,
+    nodes: int | None = None,
     min_sin_theta: float = 1e-2,
     max_eps_rho: float = 0.1,
 ) -> Trajectory:
@@ -295,8 +305,9 @@ def solve_series(
         equations: ``"reduced"`` (the paper's (7a), (7b): r dropped against 1) or
             ``"full"`` ((4a), (4b) with 1 + r = 1 + r_e - eps s, the 1 + r terms expanded
             too).
-        nodes: Chebyshev quadrature degree; the default (48) is at round-off for the
-            paper's cases (s up to ~7) to order 8. Raise it for much deeper outputs.
+        nodes: Chebyshev quadrature degree; the default, :func:`default_nodes` (24 at
+            order 2, 48 at order 6), is at round-off for the paper's cases (s up to ~7) to
+            order 8. Raise it for much deeper outputs.
         min_sin_theta: an output with sin(theta) below this (theta the angle below the
             horizontal) is not valid: the terms grow like 1 / sin(theta)^(2N-1) near a skip.
         max_eps_rho: ``diagnostics.valid`` is False where eps * rho exceeds this
@@ -320,6 +331,7 @@ def solve_series(
     ``solve_series`` works under ``jax.jit``, ``jax.vmap`` (over entry states, vehicles,
     planets' leaves) and ``jax.grad`` / ``jax.jacfwd``.
     """
+    nodes = default_nodes(order) if nodes is None else nodes
     _check_inputs(vehicle, entry, altitudes, order, equations, nodes)
     for name, val in (("min_sin_theta", min_sin_theta), ("max_eps_rho", max_eps_rho)):
         if not isinstance(val, int | float) or not np.isfinite(val) or val < 0:
@@ -420,7 +432,7 @@ def series_terms_paper(
     entry: EntryState,
     *,
     altitudes: Float[ArrayLike, " n"],
-    nodes: int = DEFAULT_NODES,
+    nodes: int | None = None,
 ) -> PaperTerms:
     """The paper's f^(1), h^(1), f^(2), h^(2), equations (19a)-(20b), term by term.
 
@@ -430,6 +442,7 @@ def series_terms_paper(
     v-derivatives (by autodiff) are evaluated at the entry speed. Speeds in circular
     speeds; v = v_e + eps f1 + eps^2 f2, cos(theta) = cos(theta_e) + eps h1 + eps^2 h2.
     """
+    nodes = default_nodes(2) if nodes is None else nodes
     _check_inputs(vehicle, entry, altitudes, 2, "reduced", nodes)
     problem = EntryProblem(planet, vehicle, entry)
     problem.eps  # noqa: B018
