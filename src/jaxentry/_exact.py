@@ -40,7 +40,6 @@ __all__ = ["solve_exact", "ExactOptions"]
 _RUNNING = RUNNING
 #: Reverse-mode default: a fixed number of checkpoints per event segment.
 DEFAULT_ADJOINT = diffrax.RecursiveCheckpointAdjoint(checkpoints=16)
-_sanitise = sanitise  # kept for modules importing it from here
 
 
 class ExactOptions(eqx.Module):

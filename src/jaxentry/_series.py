@@ -40,10 +40,10 @@ from jax.experimental import jet
 from jaxtyping import Array, ArrayLike, Float
 
 from ._dynamics import check_equations, log_density_vector_field
-from ._exact import _sanitise
 from ._planet import Planet
 from ._problem import EntryProblem
 from ._quadrature import ChebyshevQuadrature
+from ._segments import sanitise as _sanitise
 from ._state import EntryState
 from ._status import Status
 from ._trajectory import SeriesDiagnostics, Trajectory
