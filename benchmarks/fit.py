@@ -34,8 +34,7 @@ start = je.Vehicle(
     0.5, ParabolicPolar(Polynomial([0.1, 0.0, 0.0], density_scale=1 / planet.radius), 0.4, 0.6)
 )
 out = {
-    "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores "
-    "(shared with 3 other agents' work while this ran; times are indicative)",
+    "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores",
     "jax": jax.__version__,
     "scipy": scipy.__version__,
     "problem": "paper case 3, 21 altitudes 300,000-172,000 ft, start C_L = 0.1",
