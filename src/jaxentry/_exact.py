@@ -32,7 +32,14 @@ from ._segments import (
 from ._state import EntryState
 from ._status import Status
 from ._trajectory import Trajectory
-from ._validate import as_float, check_finite, check_positive, check_range, concrete_array
+from ._validate import (
+    as_float,
+    check_altitudes,
+    check_finite,
+    check_positive,
+    check_range,
+    concrete_array,
+)
 from ._vehicle import Vehicle
 
 __all__ = ["solve_exact", "ExactOptions"]
@@ -142,25 +149,9 @@ def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude):
     check_finite("entry.flight_path_angle", entry.flight_path_angle)
     check_range("entry.flight_path_angle", entry.flight_path_angle, -np.pi / 2, np.pi / 2)
     check_positive("vehicle.area_over_mass", vehicle.area_over_mass, unit="(length^2/mass)")
-    floor = concrete_array(floor_altitude)
     check_range("floor_altitude", floor_altitude, 0.0, np.inf)
-    h_e = concrete_array(entry.altitude)
     if altitudes is not None:
-        a = concrete_array(altitudes)
-        if a is not None:
-            if a.ndim != 1 or a.size == 0:
-                raise ValueError(f"altitudes must be a non-empty 1-D array; got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError("altitudes must be finite")
-            if a.size > 1 and not np.all(np.diff(a) < 0):
-                raise ValueError("altitudes must be strictly descending (highest first)")
-            if h_e is not None and h_e.ndim == 0 and a[0] > h_e:
-                raise ValueError(
-                    f"altitudes must lie in (floor_altitude, entry.altitude] = "
-                    f"({floor}, {h_e}]; got a highest altitude of {a[0]}"
-                )
-            if floor is not None and a[-1] <= floor:
-                raise ValueError(f"altitudes must lie above floor_altitude = {floor}; got {a[-1]}")
+        check_altitudes(altitudes, entry.altitude, floor_altitude)
     if times is not None:
         t = concrete_array(times)
         if t is not None:

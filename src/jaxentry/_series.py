@@ -47,7 +47,14 @@ from ._segments import sanitise as _sanitise
 from ._state import EntryState
 from ._status import Status
 from ._trajectory import SeriesDiagnostics, Trajectory
-from ._validate import as_float, check_finite, check_positive, check_range, concrete_array
+from ._validate import (
+    as_float,
+    check_altitudes,
+    check_finite,
+    check_positive,
+    check_range,
+    concrete_array,
+)
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -138,20 +145,7 @@ def _check_inputs(vehicle, entry, altitudes, order, equations, nodes):
             f"{gamma.tolist()}"
         )
     check_positive("vehicle.area_over_mass", vehicle.area_over_mass, unit="(length^2/mass)")
-    a = concrete_array(altitudes)
-    h_e = concrete_array(entry.altitude)
-    if a is not None:
-        if a.ndim != 1 or a.size == 0:
-            raise ValueError(f"altitudes must be a non-empty 1-D array; got shape {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError("altitudes must be finite")
-        if a.size > 1 and not np.all(np.diff(a) < 0):
-            raise ValueError("altitudes must be strictly descending (highest first)")
-        if h_e is not None and h_e.ndim == 0 and a[0] > h_e:
-            raise ValueError(
-                f"altitudes must be at most the entry altitude {float(h_e)}; got a highest "
-                f"altitude of {a[0]}"
-            )
+    check_altitudes(altitudes, entry.altitude)
 
 
 def _input_ok(problem: EntryProblem, alts):

@@ -68,3 +68,28 @@ def _show(arr: np.ndarray) -> str:
 def as_float(x):
     """``x`` as a floating JAX array of the default float dtype."""
     return jnp.asarray(x, dtype=jnp.result_type(float))
+
+
+def check_altitudes(altitudes, entry_altitude, floor_altitude=None) -> None:
+    """Raise ``ValueError`` unless concrete output ``altitudes`` are a non-empty, finite,
+    strictly descending 1-D array at most the entry altitude (and above the floor, if given).
+    """
+    a = concrete_array(altitudes)
+    if a is None:
+        return
+    if a.ndim != 1 or a.size == 0:
+        raise ValueError(f"altitudes must be a non-empty 1-D array; got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("altitudes must be finite")
+    if a.size > 1 and not np.all(np.diff(a) < 0):
+        raise ValueError("altitudes must be strictly descending (highest first)")
+    h_e = concrete_array(entry_altitude)
+    floor = concrete_array(floor_altitude)
+    lo = -np.inf if floor is None else float(floor)
+    if h_e is not None and h_e.ndim == 0 and a[0] > h_e:
+        raise ValueError(
+            f"altitudes must lie in (floor_altitude, entry.altitude] = ({lo}, {float(h_e)}], "
+            f"i.e. at most the entry altitude; got a highest altitude of {a[0]}"
+        )
+    if floor is not None and a[-1] <= floor:
+        raise ValueError(f"altitudes must lie above floor_altitude = {lo}; got {a[-1]}")
