@@ -22,6 +22,8 @@ from ._planet import Planet
 from ._problem import EntryProblem
 from ._segments import (
     RUNNING,
+    cond_floor,
+    cond_speed,
     end_status,
     initial_state,
     input_ok,
@@ -175,22 +177,14 @@ def _cond_target(t, y, args, **kwargs):
     return y[0] - args.r_target
 
 
-def _cond_floor(t, y, args, **kwargs):
-    return y[0] - args.r_floor
-
-
 def _cond_skip(t, y, args, **kwargs):
     return y[0] - args.r_skip
-
-
-def _cond_speed(t, y, args, **kwargs):
-    return y[1] - args.v_min
 
 
 def _event() -> diffrax.Event:
     tol = root_tolerance()
     return diffrax.Event(
-        [_cond_target, _cond_floor, _cond_skip, _cond_speed],
+        [_cond_target, cond_floor, _cond_skip, cond_speed],
         root_finder=optx.Newton(rtol=tol, atol=1e-2 * tol),
         direction=[False, False, True, False],
     )

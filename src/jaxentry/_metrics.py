@@ -35,7 +35,16 @@ from ._dynamics import check_equations, time_vector_field
 from ._exact import DEFAULT_ADJOINT
 from ._planet import Planet
 from ._problem import EntryProblem
-from ._segments import RUNNING, end_status, initial_state, input_ok, integrate, sanitise
+from ._segments import (
+    RUNNING,
+    cond_floor,
+    cond_speed,
+    end_status,
+    initial_state,
+    input_ok,
+    integrate,
+    sanitise,
+)
 from ._state import EntryState
 from ._status import Status
 from ._validate import as_float, check_finite, check_positive, check_range
@@ -272,14 +281,8 @@ def _make_event(equations: str) -> diffrax.Event:
         # cannot fire twice at the same root. The other events stay armed.
         return jnp.where(t >= t_arm, value, after)
 
-    def floor(t, y, args, **kwargs):
-        return y[0] - args.r_floor
-
     def exit_(t, y, args, **kwargs):
         return y[0] - args.r_exit
-
-    def speed(t, y, args, **kwargs):
-        return y[1] - args.v_min
 
     def load_peak(t, y, args, **kwargs):
         return armed(t, rates_dot(t, y, args)[0], args.t_arm[0], -1.0)
@@ -294,7 +297,7 @@ def _make_event(equations: str) -> diffrax.Event:
         return armed(t, y[2], args.t_arm[3], -1.0)
 
     return diffrax.Event(
-        [floor, exit_, speed, load_peak, heat_peak, periapsis, apex],
+        [cond_floor, exit_, cond_speed, load_peak, heat_peak, periapsis, apex],
         root_finder=optx.Newton(rtol=1e-11, atol=1e-13),
         direction=[False, True, False, False, False, True, False],
     )

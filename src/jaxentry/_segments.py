@@ -82,6 +82,16 @@ def initial_state(problem: EntryProblem) -> Float[Array, "5"]:
     return jnp.stack([problem.r_entry, problem.v_entry, problem.entry.flight_path_angle, z, z])
 
 
+def cond_floor(t, y, args, **kwargs):
+    """Event condition: altitude above the floor (``args.r_floor``, dimensionless)."""
+    return y[0] - args.r_floor
+
+
+def cond_speed(t, y, args, **kwargs):
+    """Event condition: speed above the minimum (``args.v_min``, dimensionless)."""
+    return y[1] - args.v_min
+
+
 def integrate(event: diffrax.Event, args, t0, t1, y0, opts: SolveOptions, ts=None):
     """One event-terminated ``diffeqsolve`` of the time-form equations.
 
