@@ -14,13 +14,15 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 from jaxtyping import Array, ArrayLike, Float
 
 from ._dynamics import check_equations
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._rootfind import event_root_finder
 from ._segments import (
+    default_max_time,
+    default_min_speed,
     RUNNING,
     cond_floor,
     cond_speed,
@@ -34,13 +36,14 @@ from ._segments import (
 from ._state import EntryState
 from ._status import Status
 from ._trajectory import Trajectory
-from ._validate import (
-    as_float,
-    check_altitudes,
-    check_finite,
-    check_positive,
-    check_range,
-    concrete_array,
+from ._validate import as_float, check_altitudes, concrete_array
+from ._validity import (
+    check,
+    check_below,
+    entry_items,
+    limit_items,
+    planet_items,
+    vehicle_items,
 )
 from ._vehicle import Vehicle
 
@@ -123,7 +126,8 @@ def solve_exact(
     check_equations(equations)
     if altitudes is None and times is None and dense is None:
         raise ValueError("give at least one of altitudes, times or dense")
-    _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude)
+    limits = dict(skip_altitude=skip_altitude, min_speed=min_speed, max_time=max_time)
+    _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude, limits)
     if dense is not None and (not isinstance(dense, int) or dense < 2):
         raise ValueError(f"dense must be an int >= 2; got {dense!r}")
     opts = ExactOptions(
@@ -140,18 +144,19 @@ def solve_exact(
     alts = None if altitudes is None else as_float(altitudes)
     ts = None if times is None else as_float(times)
     skip = entry.altitude if skip_altitude is None else as_float(skip_altitude)
-    vmin = 1e-3 * planet.circular_speed if min_speed is None else as_float(min_speed)
-    tmax = 20.0 * planet.time_scale if max_time is None else as_float(max_time)
+    vmin = default_min_speed(planet) if min_speed is None else as_float(min_speed)
+    tmax = default_max_time(planet) if max_time is None else as_float(max_time)
     return _solve(problem, alts, ts, as_float(floor_altitude), skip, vmin, tmax, opts)
 
 
-def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude):
-    check_positive("entry.speed", entry.speed, unit="(length/time)")
-    check_range("entry.altitude", entry.altitude, 0.0, np.inf)
-    check_finite("entry.flight_path_angle", entry.flight_path_angle)
-    check_range("entry.flight_path_angle", entry.flight_path_angle, -np.pi / 2, np.pi / 2)
-    check_positive("vehicle.area_over_mass", vehicle.area_over_mass, unit="(length^2/mass)")
-    check_range("floor_altitude", floor_altitude, 0.0, np.inf)
+def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude, limits):
+    check(
+        entry_items(entry)
+        + vehicle_items(vehicle)
+        + planet_items(planet)
+        + limit_items(floor=floor_altitude, **limits)
+    )
+    check_below("floor_altitude", floor_altitude, "entry.altitude", entry.altitude)
     if altitudes is not None:
         check_altitudes(altitudes, entry.altitude, floor_altitude)
     if times is not None:
@@ -185,7 +190,7 @@ def _event() -> diffrax.Event:
     tol = root_tolerance()
     return diffrax.Event(
         [_cond_target, cond_floor, _cond_skip, cond_speed],
-        root_finder=optx.Newton(rtol=tol, atol=1e-2 * tol),
+        root_finder=event_root_finder(tol),
         direction=[False, False, True, False],
     )
 
@@ -203,7 +208,8 @@ def _end_status(sol, y):
 
 @eqx.filter_jit
 def _solve(problem, alts, ts, floor, skip, vmin, tmax, opts: ExactOptions) -> Trajectory:
-    ok = input_ok(problem, alts, ts, floor)
+    limits = limit_items(floor=floor, skip_altitude=skip, min_speed=vmin, max_time=tmax)
+    ok = input_ok(problem, alts, ts, floor, limits)
     problem = sanitise(problem, ok)
     nd = problem
     y0 = initial_state(problem)

@@ -21,24 +21,24 @@ the largest over all extrema and end points found.
 from __future__ import annotations
 
 import dataclasses
-import enum
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import numpy as np
-import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
 from ._dynamics import check_equations, time_vector_field
 from ._exact import DEFAULT_ADJOINT
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._rootfind import event_root_finder
 from ._segments import (
     RUNNING,
     cond_floor,
     cond_speed,
+    default_max_time,
+    default_min_speed,
     end_status,
     initial_state,
     input_ok,
@@ -46,8 +46,16 @@ from ._segments import (
     sanitise,
 )
 from ._state import EntryState
-from ._status import Status
-from ._validate import as_float, check_finite, check_positive, check_range
+from ._status import Outcome, Status
+from ._validate import as_float
+from ._validity import (
+    check,
+    check_below,
+    entry_items,
+    limit_items,
+    planet_items,
+    vehicle_items,
+)
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -65,23 +73,6 @@ _RUNNING = RUNNING
 NORMAL_END = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED, Status.TIME_LIMIT)
 
 
-class Outcome(enum.IntEnum):
-    """How a flight ended, for corridor work.
-
-    * ``CAPTURED``: stayed below the atmospheric interface to the end of the flight.
-    * ``SKIP_REENTRY``: climbed back above the interface on a bound (elliptic) orbit, so it
-      will re-enter later (a skip), or peaked above the interface inside the solve's exit
-      altitude. Not captured.
-    * ``ESCAPED``: left the atmosphere on an unbound (hyperbolic or parabolic) orbit.
-    * ``FAILED``: the solve did not end normally; see ``status``.
-    """
-
-    CAPTURED = 0
-    SKIP_REENTRY = 1
-    ESCAPED = 2
-    FAILED = 3
-
-
 @dataclasses.dataclass(frozen=True)
 class MetricsOptions:
     """Static options of :func:`metrics` (hashable; changing them recompiles)."""
@@ -94,9 +85,11 @@ class MetricsOptions:
     dtmax: float | None = None
     max_events: int = 8
     stop_at_apex: bool = False
-    adjoint: diffrax.AbstractAdjoint = DEFAULT_ADJOINT
+    adjoint: diffrax.AbstractAdjoint | None = DEFAULT_ADJOINT  # None: the default
 
     def __post_init__(self):
+        if self.adjoint is None:
+            object.__setattr__(self, "adjoint", DEFAULT_ADJOINT)
         check_equations(self.equations)
         if not isinstance(self.max_events, int) or self.max_events < 1:
             raise ValueError(f"max_events must be an int >= 1; got {self.max_events!r}")
@@ -117,7 +110,11 @@ class Metrics(eqx.Module):
             ``SKIPPED_OUT`` (climbed through the exit altitude), ``MIN_SPEED`` or
             ``TIME_LIMIT`` are normal ends; anything else is a failure, and every float
             field is then NaN.
-        outcome: :class:`Outcome` (captured, skip and re-entry, escaped, failed).
+        outcome: :class:`~jaxentry.Outcome`: ``CAPTURED`` (floor or minimum speed without
+            a skip), ``SKIP_REENTRY`` (climbed above the interface on a bound orbit),
+            ``ESCAPED`` (left through the exit altitude unbound), ``IN_FLIGHT`` (time
+            limit on a bound orbit: undecided), ``FLYBY`` (time limit on an unbound
+            orbit), ``FAILED`` (a failed solve).
         complete: False if the trajectory had more extrema than ``max_events`` allows, so
             that peaks after the last detected one may be missed.
         peak_load_factor: largest aerodynamic load factor |a_aero| / g0 [g], and the
@@ -143,6 +140,15 @@ class Metrics(eqx.Module):
             the final state [length] (``inf`` apoapsis for an unbound orbit); meaningful
             for an exit (aerocapture), NaN for a failed solve.
         exit_energy: specific orbital energy of the final state [length^2/time^2].
+        heating: True where the heat outputs are defined (the vehicle has a nose radius
+            and the solve ended normally). Without a nose radius the five heat outputs
+            are NaN and ``heating`` is False: flagged, never a bare NaN.
+        exit_bound: True where the final state's Keplerian orbit is bound (energy < 0).
+            Where it is False and the status is normal, ``exit_apoapsis_altitude`` and
+            ``capture_margin`` are ``+inf`` (no apoapsis): the only non-finite values
+            a normal status carries, and flagged by this field.
+
+    A normal status (``ok``) means every other float output is finite.
     """
 
     status: Int[Array, "*batch"]
@@ -169,6 +175,8 @@ class Metrics(eqx.Module):
     exit_apoapsis_altitude: Float[Array, "*batch"]
     exit_periapsis_altitude: Float[Array, "*batch"]
     exit_energy: Float[Array, "*batch"]
+    heating: Bool[Array, "*batch"]
+    exit_bound: Bool[Array, "*batch"]
 
     @property
     def ok(self) -> Bool[Array, "*batch"]:
@@ -298,7 +306,7 @@ def _make_event(equations: str) -> diffrax.Event:
 
     return diffrax.Event(
         [cond_floor, exit_, cond_speed, load_peak, heat_peak, periapsis, apex],
-        root_finder=optx.Newton(rtol=1e-11, atol=1e-13),
+        root_finder=event_root_finder(1e-11),
         direction=[False, True, False, False, False, True, False],
     )
 
@@ -357,7 +365,10 @@ def _metrics_core(
 ):
     """The metrics solve. ``stop_at_apex`` (a traced bool allowed) ends the flight at the
     first apex after a periapsis, with ``Status.TIME_LIMIT`` (corridor work needs no more)."""
-    ok = input_ok(problem, None, None, floor)
+    limits = limit_items(
+        floor=floor, exit_altitude=exit_alt, interface=interface, min_speed=vmin, max_time=tmax
+    )
+    ok = input_ok(problem, None, None, floor, limits)
     problem = sanitise(problem, ok)
     y0 = initial_state(problem)
     t_max = jnp.where(ok, problem.t_of_time(tmax), 0.0)
@@ -382,7 +393,7 @@ def _metrics_core(
     n_seg = opts.max_events + 1
 
     def body(carry, k):
-        t, y, st, acc, fired = carry
+        t, y, st, acc, fired, stopped = carry
         running = st == _RUNNING
         last = k == n_seg - 1
         t_arm = jnp.where(fired, t + 1e-9, -jnp.inf)
@@ -403,18 +414,19 @@ def _metrics_core(
         stop &= jnp.asarray(stop_at_apex) | opts.stop_at_apex
         st_new = jnp.where(stop, Status.TIME_LIMIT, st_new)
         fired = mask[_LOAD:] & running
-        return (t_new, y_new, st_new, acc, fired), ended & last
+        return (t_new, y_new, st_new, acc, fired, stopped | stop), ended & last
 
     no_event = jnp.zeros(4, bool)
-    (t_end, y_end, status, acc, _), ended_last = jax.lax.scan(
-        body, (jnp.zeros(()), y0, status0, acc0, no_event), jnp.arange(n_seg)
+    carry0 = (jnp.zeros(()), y0, status0, acc0, no_event, jnp.asarray(False))
+    (t_end, y_end, status, acc, _, stopped), ended_last = jax.lax.scan(
+        body, carry0, jnp.arange(n_seg)
     )
     # the last segment has no extremum events: it ran to the end of the flight
     complete = ~jnp.any(ended_last)
-    return _assemble(problem, ok, t_end, y_end, status, acc, complete, r_interface)
+    return _assemble(problem, ok, t_end, y_end, status, acc, complete, r_interface, stopped)
 
 
-def _assemble(problem, ok, t_end, y_end, status, acc: _Acc, complete, r_interface):
+def _assemble(problem, ok, t_end, y_end, status, acc: _Acc, complete, r_interface, stopped):
     planet, vehicle = problem.planet, problem.vehicle
     normal = jnp.isin(status, jnp.asarray(NORMAL_END)) & ok
     nan = jnp.asarray(jnp.nan)
@@ -441,17 +453,29 @@ def _assemble(problem, ok, t_end, y_end, status, acc: _Acc, complete, r_interfac
     h_end, v_end, g_end = h(y_end[0]), vs(y_end[1]), y_end[2]
     peri_alt, apo_alt, energy = keplerian_apsides(planet, h_end, v_end, g_end)
     exited = status == Status.SKIPPED_OUT
+    bound = energy < 0
+    # ended by the time limit while flying (not by the corridor's stop at an apex)
+    timed_out = (status == Status.TIME_LIMIT) & ~stopped
     interface = h(r_interface)
-    apo_after = jnp.where(exited, apo_alt, h(acc.apex_max))
+    # the highest altitude after the first periapsis: the highest apex inside the solve,
+    # and, for a flight that ended climbing (an exit, or the time limit while climbing),
+    # the drag-free apoapsis of the final orbit (+inf if unbound)
+    climbing_end = exited | (timed_out & (g_end > 0))
+    end_highest = jnp.where(climbing_end, apo_alt, h_end)
+    apo_after = jnp.maximum(h(acc.apex_max), end_highest)
     highest = jnp.where(acc.seen_peri | exited, apo_after, h_end)
     margin = dim(highest - interface, lambda x: x)
     n_skips = acc.n_apex + jnp.where(exited & acc.seen_peri, 1, 0)
+    skipped = acc.apex_max > r_interface
     outcome = jnp.where(
         exited,
-        jnp.where(energy < 0, Outcome.SKIP_REENTRY, Outcome.ESCAPED),
-        jnp.where(acc.apex_max > r_interface, Outcome.SKIP_REENTRY, Outcome.CAPTURED),
+        jnp.where(bound, Outcome.SKIP_REENTRY, Outcome.ESCAPED),
+        jnp.where(skipped, Outcome.SKIP_REENTRY, Outcome.CAPTURED),
     )
+    undecided = jnp.where(bound, Outcome.IN_FLIGHT, Outcome.FLYBY)
+    outcome = jnp.where(timed_out & ~skipped, undecided, outcome)
     outcome = jnp.where(normal, outcome, Outcome.FAILED)
+    heating = normal & (vehicle.nose_radius is not None)
     return Metrics(
         status=jnp.asarray(status, jnp.int32),
         outcome=jnp.asarray(outcome, jnp.int32),
@@ -477,6 +501,8 @@ def _assemble(problem, ok, t_end, y_end, status, acc: _Acc, complete, r_interfac
         exit_apoapsis_altitude=dim(apo_alt, lambda x: x),
         exit_periapsis_altitude=dim(peri_alt, lambda x: x),
         exit_energy=dim(energy, lambda x: x),
+        heating=jnp.broadcast_to(jnp.asarray(heating), jnp.shape(status)),
+        exit_bound=normal & bound,
     )
 
 
@@ -521,19 +547,17 @@ def metrics(
         options = MetricsOptions(**option_kwargs)
     elif option_kwargs:
         raise ValueError("give either options or option keywords, not both")
-    check_positive("entry.speed", entry.speed, unit="(length/time)")
-    check_range("entry.altitude", entry.altitude, 0.0, np.inf)
-    check_finite("entry.flight_path_angle", entry.flight_path_angle)
-    check_range("entry.flight_path_angle", entry.flight_path_angle, -np.pi / 2, np.pi / 2)
-    check_positive("vehicle.area_over_mass", vehicle.area_over_mass, unit="(length^2/mass)")
-    check_range("floor_altitude", floor_altitude, 0.0, np.inf)
     interface = entry.altitude if interface_altitude is None else as_float(interface_altitude)
     exit_alt = interface if exit_altitude is None else as_float(exit_altitude)
-    check_range("interface_altitude", interface_altitude, 0.0, np.inf)
-    check_range("exit_altitude", exit_altitude, 0.0, np.inf)
-    vmin = 1e-3 * planet.circular_speed if min_speed is None else as_float(min_speed)
-    tmax = 20.0 * planet.time_scale if max_time is None else as_float(max_time)
-    check_positive("max_time", tmax, unit="(time)")
+    vmin = default_min_speed(planet) if min_speed is None else as_float(min_speed)
+    tmax = default_max_time(planet) if max_time is None else as_float(max_time)
+    check(
+        entry_items(entry)
+        + vehicle_items(vehicle)
+        + planet_items(planet)
+        + limit_items(floor_altitude, exit_alt, interface, vmin, tmax)
+    )
+    check_below("floor_altitude", floor_altitude, "entry.altitude", entry.altitude)
     problem = EntryProblem(planet, vehicle, entry)
     return _metrics_core(
         problem, as_float(floor_altitude), exit_alt, interface, vmin, tmax, options

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
-from ._validate import as_float, check_positive
+from ._validate import Rule, as_float
+from ._validity import check
 from .atmosphere import AbstractAtmosphere
 
 __all__ = ["Planet"]
@@ -32,9 +34,20 @@ class Planet(eqx.Module):
     standard_gravity: Float[Array, ""] = eqx.field(converter=as_float, default=9.80665)
     sutton_graves: Float[Array, ""] = eqx.field(converter=as_float, default=1.7415e-4)
 
+    def validity(self) -> list:
+        """``(Rule, value)`` items: radius, mu, standard gravity > 0; Sutton-Graves >= 0."""
+        return [
+            (Rule("radius", 0.0, lo_open=True, unit="(length)"), self.radius),
+            (Rule("mu", 0.0, lo_open=True, unit="(length^3/time^2)"), self.mu),
+            (
+                Rule("standard_gravity", 0.0, lo_open=True, unit="(length/time^2)"),
+                self.standard_gravity,
+            ),
+            (Rule("sutton_graves", 0.0, np.inf), self.sutton_graves),
+        ]
+
     def __check_init__(self):
-        check_positive("radius", self.radius, unit="(length)")
-        check_positive("mu", self.mu, unit="(length^3/time^2)")
+        check(self.validity())
 
     @property
     def circular_speed(self) -> Float[Array, ""]:

@@ -19,6 +19,7 @@ from ._dynamics import time_vector_field
 from ._problem import EntryProblem
 from ._state import EntryState
 from ._status import Status
+from ._validity import entry_items, holds, planet_items, vehicle_items
 
 RUNNING = -1  # not a Status: "this segment ended at a non-terminal event"
 
@@ -35,6 +36,16 @@ class SolveOptions(Protocol):
     dtmax: float | None
 
 
+def default_min_speed(planet):
+    """The default minimum speed: 1e-3 of the circular speed sqrt(mu / R) [length/time]."""
+    return 1e-3 * planet.circular_speed
+
+
+def default_max_time(planet):
+    """The default time limit: 20 T, T = sqrt(R^3 / mu) [time] (about 3 orbital periods)."""
+    return 20.0 * planet.time_scale
+
+
 def working_eps() -> float:
     """Machine epsilon of the default float dtype (float64 unless JAXENTRY_FLOAT32=1)."""
     return float(jnp.finfo(jnp.result_type(float)).eps)
@@ -45,13 +56,19 @@ def root_tolerance() -> float:
     return max(1e-12, 1e3 * working_eps())
 
 
-def input_ok(problem: EntryProblem, alts, ts, floor) -> Bool[Array, ""]:
-    """Traced validity of the inputs (the same conditions that raise when concrete)."""
+def problem_items(problem: EntryProblem) -> list:
+    """The validity items of a problem's entry state, vehicle and planet."""
+    return (
+        entry_items(problem.entry) + vehicle_items(problem.vehicle) + planet_items(problem.planet)
+    )
+
+
+def input_ok(problem: EntryProblem, alts, ts, floor, limits=()) -> Bool[Array, ""]:
+    """Traced validity of the inputs: the same items that raise when concrete
+    (:mod:`jaxentry._validity`), plus the requested outputs and ``limits`` items."""
     e = problem.entry
-    ok = jnp.isfinite(e.speed) & (e.speed > 0)
-    ok &= jnp.isfinite(e.altitude) & (e.altitude >= 0) & (e.altitude > floor)
-    ok &= jnp.isfinite(e.flight_path_angle) & (jnp.abs(e.flight_path_angle) <= jnp.pi / 2)
-    ok &= jnp.isfinite(problem.vehicle.area_over_mass) & (problem.vehicle.area_over_mass > 0)
+    ok = holds(problem_items(problem) + list(limits))
+    ok &= e.altitude > floor
     if alts is not None:
         ok &= jnp.all(jnp.isfinite(alts)) & (alts[0] <= e.altitude) & (alts[-1] > floor)
         if alts.shape[0] > 1:

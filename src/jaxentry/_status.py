@@ -6,7 +6,7 @@ import enum
 
 import numpy as np
 
-__all__ = ["Status", "status_message"]
+__all__ = ["Status", "Outcome", "status_message", "outcome_message"]
 
 
 class Status(enum.IntEnum):
@@ -42,6 +42,47 @@ _MESSAGES = {
     Status.SERIES_INVALID: "series not valid here: sin(theta) reached 0 (a skip) or "
     "cos(theta) left [-1, 1]",
 }
+
+
+class Outcome(enum.IntEnum):
+    """How a flight ended, for corridor work (:class:`~jaxentry.Metrics` ``outcome``).
+
+    Every normal end of a flight has exactly one outcome; ``FAILED`` is the only outcome
+    of a failed solve (its ``status`` says why).
+    """
+
+    CAPTURED = 0
+    SKIP_REENTRY = 1
+    ESCAPED = 2
+    FAILED = 3
+    IN_FLIGHT = 4
+    FLYBY = 5
+
+    @property
+    def message(self) -> str:
+        return _OUTCOME_MESSAGES[self]
+
+
+_OUTCOME_MESSAGES = {
+    Outcome.CAPTURED: "captured: stayed below the interface to the floor or minimum speed "
+    "(or to an apex below it, with stop_at_apex)",
+    Outcome.SKIP_REENTRY: "skipped: climbed back above the interface on a bound orbit, so "
+    "it re-enters later (or re-entered inside the solve)",
+    Outcome.ESCAPED: "escaped: left through the exit altitude on an unbound orbit",
+    Outcome.FAILED: "the solve failed; see the status",
+    Outcome.IN_FLIGHT: "undecided: the time limit ended the flight on a bound orbit "
+    "(in orbit or a long glide); raise max_time to follow it further",
+    Outcome.FLYBY: "flyby: the time limit ended the flight on an unbound (hyperbolic) "
+    "orbit without leaving through the exit altitude",
+}
+
+
+def outcome_message(outcome) -> str | list:
+    """Readable message(s) for an :class:`Outcome` code or an array of them."""
+    arr = np.asarray(outcome)
+    if arr.ndim == 0:
+        return Outcome(int(arr)).message
+    return [outcome_message(a) for a in arr]
 
 
 def status_message(status) -> str | list:

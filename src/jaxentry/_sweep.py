@@ -32,6 +32,7 @@ from jaxtyping import ArrayLike, Float, PyTree
 from ._metrics import Metrics, MetricsOptions, _metrics_core
 from ._planet import Planet
 from ._problem import EntryProblem
+from ._segments import default_max_time, default_min_speed
 from ._state import EntryState
 from ._status import Status
 from ._validate import as_float
@@ -60,8 +61,8 @@ class MetricsFn(eqx.Module):
     def __call__(self, planet: Planet, vehicle: Vehicle, entry: EntryState) -> Metrics:
         interface = entry.altitude if self.interface_altitude is None else self.interface_altitude
         exit_alt = interface if self.exit_altitude is None else self.exit_altitude
-        vmin = 1e-3 * planet.circular_speed if self.min_speed is None else self.min_speed
-        tmax = 20.0 * planet.time_scale if self.max_time is None else self.max_time
+        vmin = default_min_speed(planet) if self.min_speed is None else self.min_speed
+        tmax = default_max_time(planet) if self.max_time is None else self.max_time
         problem = EntryProblem(planet, vehicle, entry)
         return _metrics_core(
             problem,

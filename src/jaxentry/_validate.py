@@ -7,6 +7,8 @@ checked in Python; the solvers turn the same conditions into a per-trajectory st
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -24,38 +26,66 @@ def concrete_array(x):
     return np.asarray(x)
 
 
+class Rule(NamedTuple):
+    """One validity condition on one input: finite and inside an interval.
+
+    The same rule is used twice: :meth:`check` raises ``ValueError`` for a concrete value
+    outside it (naming the argument and the allowed range), :meth:`holds` gives a traced
+    bool for a traced value (the solvers turn ``False`` into ``Status.INVALID_INPUT`` for
+    that element only).
+    """
+
+    name: str
+    lo: float = -np.inf
+    hi: float = np.inf
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+
+    def describe(self) -> str:
+        """The allowed range in words, e.g. ``be finite and > 0 (length)``."""
+        unit = f" {self.unit}" if self.unit else ""
+        if self.lo == -np.inf and self.hi == np.inf:
+            return f"be finite{unit}"
+        if self.hi == np.inf and self.lo_open:
+            return f"be finite and > {self.lo:g}{unit}"
+        lb = "(" if self.lo_open else "["
+        rb = ")" if self.hi_open else "]"
+        return f"lie in {lb}{self.lo}, {self.hi}{rb}{unit}"
+
+    def holds(self, value):
+        """Elementwise validity (numpy for numpy input, traced for traced input)."""
+        xp = np if is_concrete(value) else jnp
+        x = xp.asarray(value)
+        ok = xp.isfinite(x)
+        if self.lo > -np.inf:
+            ok = ok & ((x > self.lo) if self.lo_open else (x >= self.lo))
+        if self.hi < np.inf:
+            ok = ok & ((x < self.hi) if self.hi_open else (x <= self.hi))
+        return ok
+
+    def check(self, value) -> None:
+        """Raise ``ValueError`` if a concrete ``value`` breaks the rule (tracers pass)."""
+        arr = concrete_array(value)
+        if arr is None:
+            return
+        if not np.all(self.holds(arr)):
+            raise ValueError(f"{self.name} must {self.describe()}; got {_show(arr)}")
+
+
 def check_positive(name: str, value, *, unit: str = "") -> None:
     """Raise ``ValueError`` unless every element of a concrete ``value`` is finite and > 0."""
-    arr = concrete_array(value)
-    if arr is None:
-        return
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise ValueError(
-            f"{name} must be finite and > 0{(' ' + unit) if unit else ''}; got {_show(arr)}"
-        )
+    Rule(name, 0.0, lo_open=True, unit=unit).check(value)
 
 
 def check_finite(name: str, value) -> None:
     """Raise ``ValueError`` unless every element of a concrete ``value`` is finite."""
-    arr = concrete_array(value)
-    if arr is None:
-        return
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite; got {_show(arr)}")
+    Rule(name).check(value)
 
 
 def check_range(name: str, value, lo=-np.inf, hi=np.inf, *, lo_open=False, hi_open=False):
     """Raise ``ValueError`` unless a concrete ``value`` lies in the given interval."""
-    arr = concrete_array(value)
-    if arr is None:
-        return
-    ok = np.isfinite(arr)
-    ok &= (arr > lo) if lo_open else (arr >= lo)
-    ok &= (arr < hi) if hi_open else (arr <= hi)
-    if not np.all(ok):
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise ValueError(f"{name} must lie in {lb}{lo}, {hi}{rb}; got {_show(arr)}")
+    Rule(name, lo, hi, lo_open, hi_open).check(value)
 
 
 def _show(arr: np.ndarray) -> str:

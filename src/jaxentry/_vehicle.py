@@ -6,7 +6,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ._validate import as_float, check_positive
+from ._validate import Rule, as_float, check_positive
+from ._validity import check
 from .aero import AbstractAero
 
 __all__ = ["Vehicle"]
@@ -30,10 +31,19 @@ class Vehicle(eqx.Module):
     aero: AbstractAero
     nose_radius: Float[Array, ""] | None = eqx.field(converter=_optional_float, default=None)
 
-    def __check_init__(self):
-        check_positive("area_over_mass", self.area_over_mass, unit="(length^2/mass)")
+    def validity(self) -> list:
+        """``(Rule, value)`` items: area over mass > 0 and, if given, nose radius > 0."""
+        items = [
+            (Rule("area_over_mass", 0.0, lo_open=True, unit="(length^2/mass)"), self.area_over_mass)
+        ]
         if self.nose_radius is not None:
-            check_positive("nose_radius", self.nose_radius, unit="(length)")
+            items.append(
+                (Rule("nose_radius", 0.0, lo_open=True, unit="(length)"), self.nose_radius)
+            )
+        return items
+
+    def __check_init__(self):
+        check(self.validity())
 
     @classmethod
     def from_ballistic_coefficient(

@@ -19,6 +19,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from ._validate import as_float
+from ._validity import finite_leaves
 
 __all__ = [
     "FlightCondition",
@@ -69,6 +70,14 @@ class AbstractAero(eqx.Module):
     def reference_drag(self) -> Float[Array, ""] | None:
         """A representative C_D (for ballistic-coefficient conversions), if the model has one."""
         return None
+
+    def validity(self) -> list:
+        """``(Rule, value)`` items the parameters must satisfy (default: all finite).
+
+        The solvers check them concretely (``ValueError``) and traced
+        (``Status.INVALID_INPUT``); override to add ranges.
+        """
+        return finite_leaves("parameters", self)
 
 
 class Constant(AbstractAero):

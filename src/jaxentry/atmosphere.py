@@ -14,7 +14,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ._validate import as_float, check_positive, concrete_array
+from ._validate import Rule, as_float, check_positive, concrete_array
+from ._validity import check, finite_leaves
 
 __all__ = ["AbstractAtmosphere", "Exponential", "Tabulated"]
 
@@ -25,6 +26,14 @@ class AbstractAtmosphere(eqx.Module):
     @abc.abstractmethod
     def density(self, altitude: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """Density [mass/length^3] at ``altitude`` [length] above the surface."""
+
+    def validity(self) -> list:
+        """``(Rule, value)`` items the parameters must satisfy (default: all finite).
+
+        The solvers check them concretely (``ValueError``) and traced
+        (``Status.INVALID_INPUT``); override to add ranges.
+        """
+        return finite_leaves("parameters", self)
 
     def local_scale_height(self, altitude: Float[ArrayLike, "..."]) -> Float[Array, "..."]:
         """Local density scale height ``-rho / (d rho / d h)`` [length] (by autodiff)."""
@@ -48,9 +57,14 @@ class Exponential(AbstractAtmosphere):
     rho0: Float[Array, ""] = eqx.field(converter=as_float)
     scale_height: Float[Array, ""] = eqx.field(converter=as_float)
 
+    def validity(self) -> list:
+        return [
+            (Rule("rho0", 0.0, lo_open=True, unit="(mass/length^3)"), self.rho0),
+            (Rule("scale_height", 0.0, lo_open=True, unit="(length)"), self.scale_height),
+        ]
+
     def __check_init__(self):
-        check_positive("rho0", self.rho0, unit="(mass/length^3)")
-        check_positive("scale_height", self.scale_height, unit="(length)")
+        check(self.validity())
 
     def density(self, altitude):
         return self.rho0 * jnp.exp(-as_float(altitude) / self.scale_height)
