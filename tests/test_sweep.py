@@ -67,12 +67,12 @@ def test_one_bad_element_gets_its_status_and_leaves_the_others_bit_identical(cle
     speed = np.array(e.speed)
     speed[5] = np.nan  # invalid input
     lift = np.full(40, 0.3)
-    lift[17] = np.nan  # valid input, non-finite aerodynamics during the flight
+    lift[17] = np.nan  # a non-finite aero parameter: invalid input by the one definition
     veh = je.Vehicle(_vehicle().area_over_mass, aero.Constant(lift, 1.0), nose_radius=0.5)
     bad = _sweep(veh, je.EntryState(e.altitude, speed, e.flight_path_angle))
     st = bad.outputs.status
     assert st[5] == je.Status.INVALID_INPUT
-    assert st[17] in (je.Status.NONFINITE, je.Status.SOLVER_FAILED)
+    assert st[17] == je.Status.INVALID_INPUT  # (was NONFINITE during the flight)
     assert bad.outputs.outcome[17] == je.Outcome.FAILED
     assert np.isnan(bad.outputs.peak_load_factor[[5, 17]]).all()
     others = np.setdiff1d(np.arange(40), [5, 17])

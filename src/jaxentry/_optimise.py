@@ -124,6 +124,7 @@ class OptimiseResult:
         history: objective value after each outer iteration.
         multipliers: final Lagrange multipliers (normalised constraints).
         gradient_norm: norm of the scaled Lagrangian gradient at the end (stationarity).
+        kkt_residual: the KKT residual at the end (see ``kkt_tol``).
         message: why it stopped.
     """
 
@@ -137,6 +138,7 @@ class OptimiseResult:
     multipliers: np.ndarray
     gradient_norm: float
     message: str
+    kkt_residual: float = float("nan")
 
 
 def optimise_program(
@@ -150,12 +152,18 @@ def optimise_program(
     parameters: Callable[[Any], PyTree] | None = None,
     method: str = "augmented_lagrangian",
     floor_altitude: Float[ArrayLike, ""] = 0.0,
+    exit_altitude: Float[ArrayLike, ""] | None = None,
+    interface_altitude: Float[ArrayLike, ""] | None = None,
+    min_speed: Float[ArrayLike, ""] | None = None,
+    max_time: Float[ArrayLike, ""] | None = None,
     options: MetricsOptions | None = None,
     penalty: float = 10.0,
     max_outer: int = 10,
     max_inner: int = 40,
     gtol: float = 1e-8,
     constraint_tol: float = 1e-6,
+    kkt_tol: float = 1e-5,
+    xtol: float = 1e-8,
 ) -> OptimiseResult:
     """Optimise the lift program of ``vehicle`` (see the module docstring).
 
@@ -169,12 +177,23 @@ def optimise_program(
             (default :func:`jaxentry.programs.default_parameters`); bound them with the
             smooth transforms of :mod:`jaxentry.programs`.
         method: ``"augmented_lagrangian"`` or ``"penalty"`` (quadratic, growing weight).
-        floor_altitude: the flight ends here [length].
-        options: :class:`jaxentry.MetricsOptions` (its adjoint becomes ForwardMode).
+        floor_altitude, exit_altitude, interface_altitude, min_speed, max_time: the
+            flight's limits, as for :func:`jaxentry.metrics` [length, length/time, time].
+        options: :class:`jaxentry.MetricsOptions` (its adjoint becomes ForwardMode;
+            ``stop_at_apex`` and the solver set-up are kept).
         penalty: initial penalty weight mu (normalised units).
         max_outer, max_inner: outer (multiplier/penalty) and inner (BFGS) iterations.
-        gtol: inner stop on the scaled gradient norm; outer stop when also feasible.
+        gtol: inner stop on the scaled gradient norm.
         constraint_tol: a normalised constraint holds when g <= constraint_tol.
+        kkt_tol: the outer loop has converged when the point is feasible and the KKT
+            residual -- stationarity ``|grad f + sum lambda_i grad g_i|`` (inf-norm, in
+            the scaled parameters and normalised objective) and complementarity
+            ``max |lambda_i g_i|`` -- is below it ...
+        xtol: ... or, feasible, when an outer iteration moved the scaled parameters by
+            less than ``xtol`` (no further progress is possible at this precision).
+
+    Returns:
+        :class:`OptimiseResult`; ``converged`` and ``message`` say which test was met.
     """
     if objective not in METRIC_OUTPUTS:
         raise ValueError(f"objective must be one of {METRIC_OUTPUTS}; got {objective!r}")
@@ -190,12 +209,19 @@ def optimise_program(
     x0, unravel = ravel_pytree(where(vehicle.aero))
     opts = MetricsOptions() if options is None else options
     opts_fwd = dataclasses.replace(opts, adjoint=diffrax.ForwardMode())
-    floor = jnp.asarray(float(floor_altitude))
+    limits = dict(
+        floor_altitude=floor_altitude,
+        exit_altitude=exit_altitude,
+        interface_altitude=interface_altitude,
+        min_speed=min_speed,
+        max_time=max_time,
+    )
+    limits = {k: jnp.asarray(float(v)) for k, v in limits.items() if v is not None}
     sign = -1.0 if maximise else 1.0
 
     def values(x, o):
         v = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
-        m = metrics(planet, v, entry, floor_altitude=floor, options=o)
+        m = metrics(planet, v, entry, options=o, **limits)
         g = jnp.stack([c.g(m) for c in cons]) if cons else jnp.zeros(0)
         return jnp.concatenate([jnp.atleast_1d(getattr(m, objective)), g])
 
@@ -235,25 +261,42 @@ def optimise_program(
             t = np.maximum(0.0, g)
             val = f + 0.5 * mu * float(np.sum(t**2))
         grad = df + mu * (t @ dg if len(g) else 0.0)
-        return val, grad, y
+        return val, grad, (y, df, dg)
 
     z = np.zeros_like(x0)
     history, message, converged = [], "max_outer reached", False
     viol_prev = np.inf
     gnorm = np.inf
+    kkt = np.inf
     for _ in range(max_outer):
-        z, gnorm, y = _bfgs(lambda z, lam=lam, mu=mu: lagrangian(z, lam, mu), z, max_inner, gtol)
+        z_prev = z
+        z, gnorm, (y, df, dg) = _bfgs(
+            lambda z, lam=lam, mu=mu: lagrangian(z, lam, mu), z, max_inner, gtol
+        )
         g = y[1:]
         history.append(float(y[0]))
         viol = float(np.max(np.maximum(g, 0.0))) if len(g) else 0.0
         if method == "augmented_lagrangian":
             lam = np.maximum(0.0, lam + mu * g)
-        if viol <= constraint_tol and gnorm <= max(gtol, 1e-6):
-            converged, message = True, "feasible and stationary"
+        else:
+            lam = mu * np.maximum(0.0, g)  # the penalty's multiplier estimate
+        stationarity = df + (lam @ dg if len(g) else 0.0)
+        complementarity = float(np.max(np.abs(lam * g))) if len(g) else 0.0
+        kkt = max(float(np.max(np.abs(stationarity))), complementarity)
+        step = float(np.max(np.abs(z - z_prev)))
+        feasible = viol <= constraint_tol and np.isfinite(y).all()
+        if feasible and kkt <= kkt_tol:
+            converged, message = True, f"KKT conditions met (residual {kkt:.1e})"
+            break
+        if feasible and step <= xtol:
+            converged = True
+            message = f"feasible, step {step:.1e} below xtol (KKT residual {kkt:.1e})"
             break
         if viol > 0.25 * viol_prev or method == "penalty":
             mu *= 10.0
         viol_prev = viol
+    if not converged:
+        message = f"max_outer reached (KKT residual {kkt:.1e})"
     x = x0 + scale * z
     y = np.asarray(evaluate(jnp.asarray(x)))
     m_vals = y[1:]
@@ -282,6 +325,7 @@ def optimise_program(
         multipliers=lam,
         gradient_norm=float(gnorm),
         message=message,
+        kkt_residual=float(kkt),
     )
 
 

@@ -25,7 +25,12 @@ class Planet(eqx.Module):
             in Earth g (9.80665 m/s^2, 32.174 ft/s^2). Defaults to the SI value.
         sutton_graves: Sutton-Graves constant k of this atmosphere in these units, so that
             the stagnation heat rate is ``k * sqrt(rho / nose_radius) * v**3``
-            [mass/time^3]; Earth's is 1.7415e-4 kg^0.5/m in SI.
+            [mass/time^3]; Earth's is 1.7415e-4 kg^0.5/m in SI (the default: Sutton &
+            Graves 1971, NASA TR R-376, for air). The literature also uses 1.7623e-4
+            kg^0.5/m for Earth (AMAT's value, among others), 1.2 % higher; both are fits
+            of the same correlation. Choose the one your reference uses, e.g.
+            ``eqx.tree_at(lambda p: p.sutton_graves, je.planets.EARTH, 1.7623e-4)``, and
+            state it: heat rates and loads scale with it linearly.
     """
 
     radius: Float[Array, ""] = eqx.field(converter=as_float)
