@@ -26,7 +26,8 @@ cells = [
         "`exact` is jaxentry's solve of the full equations (as the paper's exact column); "
         "`series 2` and `series 6` are jaxentry's series of the reduced equations (7a), (7b). "
         "The printed series angles at the lowest rows do not follow from (19)-(20) (see the "
-        "project's NOTES): they are shown as the paper's, not as a target."
+        "project's `docs/paper-conventions.md`): they are shown as the paper's, not as a "
+        "target."
     ),
     nbf.v4.new_code_cell(
         "# One grid per case: the table's altitudes plus interior points, 44 in all (one\n"

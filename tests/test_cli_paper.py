@@ -21,7 +21,7 @@ def test_paper_csv_and_json(capsys):
     assert len(rows) == 4 and abs(float(rows[-1]["d_v_fps"])) < 13
     assert main(["paper", "--tables", "2", "--format", "json", "--variant", "printed"]) == 0
     data = json.loads(capsys.readouterr().out)
-    # the printed C_D = 0.41 gives 26,367 ft/s at the bottom row (NOTES.md)
+    # the printed C_D = 0.41 gives 26,367 ft/s at the bottom row (docs/paper-conventions.md)
     assert abs(data[-1]["exact_v_fps"] - 26_367) < 3
 
 

@@ -109,7 +109,7 @@ def test_times_and_dense_outputs():
 
 
 def test_reduced_equations_differ_slightly_from_full():
-    # NOTES.md: the reduced equations are ~0.03 deg / 10 ft/s off at the bottom rows
+    # docs/paper-conventions.md: reduced minus full is ~0.03 deg / 10 ft/s at the bottom row
     planet, vehicle, entry, alts = je.paper.case(1)
     full = je.solve_exact(planet, vehicle, entry, altitudes=alts)
     red = je.solve_exact(planet, vehicle, entry, altitudes=alts, equations="reduced")

@@ -20,9 +20,10 @@ def test_exact_columns_match_printed_tables(n):
     assert d_speed.max() < 5e-4, d_speed
 
 
-def test_printed_variant_differs_as_notes_say():
-    # NOTES.md: with the printed C_D = 0.41, Table 2's bottom speed is 26,367 ft/s, not
-    # 26,402; with the literal density variable, Tables 3-4 are off by ~0.17 deg.
+def test_printed_variant_differs_as_documented():
+    # docs/paper-conventions.md: with the printed C_D = 0.41, Table 2's bottom speed is
+    # 26,367 ft/s, not 26,402; with the literal density variable, Tables 3-4 are off by
+    # ~0.17 deg.
     planet, vehicle, entry, alts = je.paper.case(2, variant="printed")
     tr = je.solve_exact(planet, vehicle, entry, altitudes=alts)
     assert abs(float(tr.speed[-1]) - 26_367) < 3
@@ -45,7 +46,7 @@ def test_paper_case_arguments():
 
 def test_paper_constants():
     planet = je.planets.EARTH_1963
-    # circular speed sqrt(g0 R) = 25,933 ft/s and v_e = 1.1568 (NOTES.md)
+    # circular speed sqrt(g0 R) = 25,933 ft/s and v_e = 1.1568 (docs/paper-conventions.md)
     assert abs(float(planet.circular_speed) - 25_933) < 1
     assert abs(30_000 / float(planet.circular_speed) - 1.1568) < 1e-4
     _, vehicle, entry, _ = je.paper.case(1)

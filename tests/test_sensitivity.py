@@ -1,6 +1,8 @@
 """Sensitivities (forward and reverse vs central differences), Monte Carlo vs linear covariance."""
 
+import diffrax
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -104,3 +106,29 @@ def test_bad_names_and_dispersions(problem, forward):
         je.linear_covariance(forward)
     with pytest.raises(ValueError, match="positive semi-definite"):
         je.linear_covariance(forward, covariance=-np.eye(4))
+
+
+def test_speed_at_altitude_uses_every_solver_option(problem):
+    """``speed@H`` / ``angle@H`` are solved with all of the user's options, not just rtol/atol.
+
+    Otherwise one Jacobian mixes two solver set-ups: the metrics with the user's and the
+    ``@H`` outputs with the defaults.
+    """
+    kw = dict(equations="reduced", solver=diffrax.Dopri5(), rtol=1e-6, atol=1e-8, max_steps=512)
+    names, alts = ["entry.speed", "entry.flight_path_angle"], np.array([200_000.0])
+    sens = je.sensitivities(
+        *problem, parameters=names, outputs=["speed@200000", "angle@200000", "final_speed"],
+        floor_altitude=FLOOR, options=je.MetricsOptions(dtmax=0.5, **kw),
+    )  # fmt: skip
+
+    def at(x, **options):
+        tr = je.solve_exact(*je.set_parameters(problem, names, x), altitudes=alts, **options)
+        return jnp.stack([tr.speed[0], tr.flight_path_angle[0]])
+
+    x0 = sens.parameters
+    same = np.asarray(at(x0, dtmax=0.5, **kw))
+    default = np.asarray(at(x0, rtol=kw["rtol"], atol=kw["atol"]))
+    assert abs(same[0] - default[0]) > 0.1  # the set-ups differ measurably (reduced vs full)
+    np.testing.assert_allclose(sens.outputs[:2], same, rtol=1e-12)
+    jac = jax.jacfwd(lambda x: at(x, dtmax=0.5, adjoint=diffrax.ForwardMode(), **kw))(x0)
+    np.testing.assert_allclose(sens.jacobian[:2], np.asarray(jac), rtol=1e-10)

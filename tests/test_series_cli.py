@@ -22,7 +22,8 @@ def test_paper_series_columns_csv(capsys):
     d2 = np.array([float(r["d_series2_v_fps"]) for r in rows])
     d3 = np.array([float(r["d_series3_v_fps"]) for r in rows])
     np.testing.assert_allclose(d2, s2 - exact, atol=0.2)  # csv rounds to 0.1 ft/s above 1000
-    # order 3 is closer to the exact solve than order 2 at the bottom row (NOTES: 62 -> 23 ft/s)
+    # order 3 is closer to the exact solve than order 2 at the bottom row: 71 -> 32 ft/s against
+    # the full exact solve shown here (62 -> 23 against the reduced; docs/paper-conventions.md)
     assert abs(d3[-1]) < abs(d2[-1]) and abs(d2[-1]) > 20
     assert abs(float(rows[-1]["d_printed_series_v_fps"]) - (29_458 - exact[-1])) < 0.2
 

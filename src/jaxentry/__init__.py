@@ -5,6 +5,8 @@ Exact solves of the full equations with diffrax, and the series solution of
 Coefficients" to any order; jit-compiled, vmap-able and differentiable.
 """
 
+from importlib import metadata as _metadata
+
 from . import (
     _config,  # noqa: F401  (float64 by default)
     aero,
@@ -54,7 +56,10 @@ from ._sweep import MetricsFn, SweepResult, sweep
 from ._trajectory import SeriesDiagnostics, Trajectory
 from ._vehicle import Vehicle
 
-__version__ = "0.1.0"
+try:  # the version is written once, in pyproject.toml
+    __version__ = _metadata.version("jaxentry")
+except _metadata.PackageNotFoundError:  # pragma: no cover - running from an uninstalled tree
+    __version__ = "0+unknown"
 
 __all__ = [
     "EntryProblem",

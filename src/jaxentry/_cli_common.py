@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import argparse
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the tomli backport (a dependency there)
+    import tomli as tomllib
+
 from . import planets
 
 PLANETS = {
@@ -20,13 +25,14 @@ def load_config(path: str | None) -> dict:
     if path is None:
         return {}
     try:
-        import tomllib
-    except ModuleNotFoundError as exc:  # Python 3.10
-        raise ValueError(
-            "--config needs Python >= 3.11 (tomllib); on 3.10 give the options as flags"
-        ) from exc
-    with open(path, "rb") as f:
-        return tomllib.load(f)
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ValueError(f"--config {path}: no such file") from None
+    except OSError as exc:
+        raise ValueError(f"--config {path}: cannot read it ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"--config {path}: not valid TOML: {exc}") from None
 
 
 def apply_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> None:
@@ -45,3 +51,20 @@ def planet(name: str):
     if name not in PLANETS:
         raise ValueError(f"planet must be one of {sorted(PLANETS)}; got {name!r}")
     return PLANETS[name]
+
+
+def pyplot(flag: str = "--figure"):
+    """``matplotlib.pyplot`` on the Agg backend, or a clear error naming ``flag``.
+
+    matplotlib is the optional ``plot`` extra: only the CLI's figures need it.
+    """
+    try:
+        import matplotlib
+    except ImportError:
+        raise ValueError(
+            f'{flag} needs matplotlib, which is not installed: pip install "jaxentry[plot]"'
+        ) from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt

@@ -7,7 +7,7 @@ import json
 import jax.numpy as jnp
 import numpy as np
 
-from ._cli_common import apply_config, planet
+from ._cli_common import apply_config, planet, pyplot
 from ._corridor import KINDS, LIMITS, corridor
 from ._output import render
 from ._vehicle import Vehicle
@@ -43,6 +43,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     apply_config(args, args.parser)
+    if args.figure:
+        pyplot("--figure")  # fail before the work if matplotlib is missing
     pl = planet(args.planet)
     s0, s1, ns = args.speeds
     speeds = np.linspace(s0, s1, int(ns))
@@ -83,10 +85,7 @@ def run(args) -> int:
 
 
 def _figure(rows, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("--figure")
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for ld in sorted({r["lift_to_drag"] for r in rows}):

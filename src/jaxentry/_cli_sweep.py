@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._cli_common import apply_config, planet
+from ._cli_common import apply_config, planet, pyplot
 from ._metrics import MetricsOptions
 from ._state import EntryState
 from ._sweep import sweep
@@ -39,6 +39,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     apply_config(args, args.parser)
+    if args.figure:
+        pyplot("--figure")  # fail before the work if matplotlib is missing
     pl = planet(args.planet)
     cd = args.drag_coefficient
     veh = Vehicle.from_ballistic_coefficient(
@@ -62,10 +64,7 @@ def run(args) -> int:
 
 
 def _figure(res, path: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot("--figure")
 
     m = res.outputs
     fig, ax = plt.subplots(figsize=(6, 4.5))

@@ -139,14 +139,19 @@ class _Outputs(eqx.Module):
                 out[n] = getattr(m, n)
             ok &= m.ok
         if self.at:
+            o = self.options  # every solver option solve_exact shares with the metrics
             tr = solve_exact(
                 planet,
                 vehicle,
                 entry,
                 altitudes=self.altitudes,
-                adjoint=diffrax.ForwardMode() if self.forward else None,
-                rtol=self.options.rtol,
-                atol=self.options.atol,
+                equations=o.equations,
+                solver=o.solver,
+                rtol=o.rtol,
+                atol=o.atol,
+                max_steps=o.max_steps,
+                dtmax=o.dtmax,
+                adjoint=diffrax.ForwardMode() if self.forward else o.adjoint,
             )
             for name, (kind, i) in zip(self._at_names(), self.at, strict=True):
                 out[name] = tr.speed[i] if kind == "speed" else tr.flight_path_angle[i]
@@ -242,8 +247,10 @@ def sensitivities(
         mode: ``"forward"`` (jax.jacfwd, cheaper for few inputs) or ``"reverse"``
             (jax.jacrev, cheaper for few outputs).
         floor_altitude: where the flight for the metrics ends [length].
-        options: :class:`jaxentry.MetricsOptions` (tolerances; its adjoint is replaced by
-            ``ForwardMode`` in forward mode).
+        options: :class:`jaxentry.MetricsOptions`, used by the metrics and by the
+            ``speed@H`` / ``angle@H`` solves alike (equations, solver, tolerances,
+            ``max_steps``, ``dtmax``, adjoint; the adjoint is replaced by ``ForwardMode`` in
+            forward mode).
 
     Returns:
         :class:`Sensitivities`.

@@ -3,7 +3,7 @@
 ``case(n)`` returns ``(planet, vehicle, entry, altitudes)`` in ft-slug-s units. Entry for
 every case: 300,000 ft, 30,000 ft/s, theta_e = 5 deg below the horizontal.
 
-Conventions (see the project's NOTES on reproducing the paper):
+Conventions (docs/paper-conventions.md has the evidence for each):
 
 * ``variant="reproduced"`` (default) uses the definitions that reproduce the printed
   exact columns: Table 2 with C_D = 0.406 (= 0.4 + 0.6 * 0.1^2, the polar of cases 3-4),

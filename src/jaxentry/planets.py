@@ -17,7 +17,7 @@ SUTTON_GRAVES_FT_SLUG_PER_SI = 1.3894813299329092e-05 / 1.7415e-4
 
 #: The paper's Earth, ft-slug-s units: R = 2.0902e7 ft, rho0 = 2.377e-3 slug/ft^3,
 #: 1/beta = 24,000 ft (all printed in the paper), mu = g0 R^2 with g0 = 32.174 ft/s^2
-#: (not printed; NOTES.md shows it reproduces Table 1 to every digit).
+#: (not printed; docs/paper-conventions.md shows it reproduces Table 1 to every digit).
 EARTH_1963 = Planet(
     radius=2.0902e7,
     mu=32.174 * 2.0902e7**2,
