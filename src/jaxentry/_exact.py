@@ -21,11 +21,11 @@ from ._planet import Planet
 from ._problem import EntryProblem
 from ._rootfind import event_root_finder
 from ._segments import (
-    default_max_time,
-    default_min_speed,
     RUNNING,
     cond_floor,
     cond_speed,
+    default_max_time,
+    default_min_speed,
     end_status,
     initial_state,
     input_ok,
