@@ -92,9 +92,9 @@ def limit_items(
     """The flight's limits (each optional): altitudes and speed >= 0, time limit > 0."""
     pairs = [
         (FLOOR, floor),
+        (INTERFACE, interface),  # before the exit altitude, which defaults to it
         (EXIT, exit_altitude),
         (SKIP, skip_altitude),
-        (INTERFACE, interface),
         (MIN_SPEED, min_speed),
         (MAX_TIME, max_time),
     ]
