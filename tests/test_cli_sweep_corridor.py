@@ -28,13 +28,22 @@ def test_sweep_cli_writes_csv_and_figure(tmp_path):
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="tomllib")
 def test_corridor_cli_reads_toml_and_writes_json(tmp_path):
     cfg = tmp_path / "c.toml"
-    cfg.write_text("speeds = [11000.0, 11000.0, 1]\nlift_to_drag = [0.3]\nlimit_value = 10.0\n")
+    # two limits: batched with the speeds and L/D (one row each)
+    cfg.write_text(
+        "speeds = [11000.0, 11000.0, 1]\nlift_to_drag = [0.3]\nlimit_value = [10.0, 12.0]\n"
+    )
     out, fig = tmp_path / "c.json", tmp_path / "c.png"
     rc = main(["corridor", "--config", str(cfg), "--output", str(out), "--figure", str(fig)])
     assert rc == 0 and fig.stat().st_size > 1000
     rows = json.load(open(out))
-    assert len(rows) == 1 and rows[0]["overshoot_status"] == 0
-    assert rows[0]["undershoot_deg"] < rows[0]["overshoot_deg"] < 0
+    assert len(rows) == 2 and [r["limit_value"] for r in rows] == [10.0, 12.0]
+    for r in rows:
+        assert r["overshoot_status"] == r["undershoot_status"] == 0
+        assert r["overshoot_roots"] == r["undershoot_roots"] == 1
+        assert r["undershoot_deg"] < r["overshoot_deg"] < 0
+    # the same overshoot; a higher limit allows a steeper entry
+    assert rows[0]["overshoot_deg"] == rows[1]["overshoot_deg"]
+    assert rows[1]["undershoot_deg"] < rows[0]["undershoot_deg"]
 
 
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):

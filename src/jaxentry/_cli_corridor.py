@@ -19,7 +19,8 @@ def register(sub) -> None:
         "corridor",
         help="entry / aerocapture corridor bounds against entry speed and L/D",
         description="Overshoot (lift down) and undershoot (lift up) bounds in entry "
-        "flight-path angle for every entry speed and L/D; writes CSV or JSON and a figure.",
+        "flight-path angle for every entry speed, L/D and limit (or target apoapsis); writes "
+        "CSV or JSON and a figure.",
     )
     p.add_argument("--config", help="TOML file with any of these options (flags win)")
     p.add_argument("--planet", default="earth")
@@ -32,8 +33,10 @@ def register(sub) -> None:
     p.add_argument("--nose-radius", type=float, default=0.5)
     p.add_argument("--kind", choices=KINDS, default="entry")
     p.add_argument("--limit", choices=LIMITS, default="load_factor")
-    p.add_argument("--limit-value", type=float, default=10.0)
-    p.add_argument("--target-apoapsis", type=float, default=None)
+    p.add_argument("--limit-value", type=float, nargs="+", default=10.0,
+                   help="one or several limits (kind entry)")  # fmt: skip
+    p.add_argument("--target-apoapsis", type=float, nargs="+", default=None,
+                   help="one or several exit apoapsis altitudes (kind aerocapture)")  # fmt: skip
     p.add_argument("--tol-deg", type=float, default=1e-6)
     p.add_argument("--rtol", type=float, default=1e-9)
     p.add_argument("--output", default="corridor.csv", help=".csv or .json path")
@@ -49,25 +52,35 @@ def run(args) -> int:
     s0, s1, ns = args.speeds
     speeds = np.linspace(s0, s1, int(ns))
     lds = np.asarray(args.lift_to_drag, float)
-    v, ld = (a.ravel() for a in np.meshgrid(speeds, lds))
+    # every speed x L/D x limit (or target apoapsis): the limits are batched like the rest
+    key = "limit_value" if args.kind == "entry" else "target_apoapsis"
+    given = getattr(args, key)
+    values = np.atleast_1d(np.asarray(np.nan if given is None else given, float))
+    v, ld, val = (a.ravel() for a in np.meshgrid(speeds, lds, values, indexing="ij"))
     cd = args.drag_coefficient
     veh = Vehicle.from_ballistic_coefficient(
         args.ballistic_coefficient, Constant(jnp.asarray(ld * cd), cd), nose_radius=args.nose_radius
     )
+    batched = None if given is None else jnp.asarray(val)
     c = corridor(
         pl, veh, args.altitude, jnp.asarray(v), kind=args.kind, limit=args.limit,
-        limit_value=args.limit_value, target_apoapsis=args.target_apoapsis,
-        tol_deg=args.tol_deg, in_axes=(None, 0, 0, 0), rtol=args.rtol, atol=args.rtol * 1e-2,
+        **{key: batched}, tol_deg=args.tol_deg, in_axes=(None, 0, 0, 0), rtol=args.rtol,
+        atol=args.rtol * 1e-2,
     )  # fmt: skip
     rows = [
         {
             "speed": float(v[i]),
             "lift_to_drag": float(ld[i]),
+            key: float(val[i]),
             "overshoot_deg": float(c.overshoot_deg[i]),
             "undershoot_deg": float(c.undershoot_deg[i]),
             "width_deg": float(c.width_deg[i]),
             "overshoot_status": int(c.overshoot_status[i]),
             "undershoot_status": int(c.undershoot_status[i]),
+            # sign changes seen by the scan (> 1: the bound is the one its definition asks
+            # for, among several)
+            "overshoot_roots": int(c.overshoot_roots[i]),
+            "undershoot_roots": int(c.undershoot_roots[i]),
         }
         for i in range(v.size)
     ]
@@ -88,10 +101,13 @@ def _figure(rows, path: str) -> None:
     plt = pyplot("--figure")
 
     fig, ax = plt.subplots(figsize=(6, 4.5))
-    for ld in sorted({r["lift_to_drag"] for r in rows}):
-        rs = [r for r in rows if r["lift_to_drag"] == ld]
+    key = "limit_value" if "limit_value" in rows[0] else "target_apoapsis"
+    several = len({r[key] for r in rows}) > 1
+    for ld, val in sorted({(r["lift_to_drag"], r[key]) for r in rows}):
+        rs = [r for r in rows if (r["lift_to_drag"], r[key]) == (ld, val)]
         sp = [r["speed"] for r in rs]
-        (line,) = ax.plot(sp, [r["overshoot_deg"] for r in rs], "-o", label=f"L/D {ld:g}")
+        label = f"L/D {ld:g}" + (f", {key} {val:g}" if several else "")
+        (line,) = ax.plot(sp, [r["overshoot_deg"] for r in rs], "-o", label=label)
         ax.plot(sp, [r["undershoot_deg"] for r in rs], "--s", color=line.get_color())
     ax.set_xlabel("entry speed [length/time]")
     ax.set_ylabel("entry flight-path angle [deg]")

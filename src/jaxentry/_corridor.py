@@ -1,28 +1,75 @@
 """Entry and aerocapture corridors: bounds on the entry flight-path angle.
 
-Each bound is the root, in the entry flight-path angle gamma, of a smooth function of the
-flight computed by :func:`jaxentry.metrics`:
+Each bound is a root, in the entry flight-path angle gamma, of a smooth function of the
+flight computed by :func:`jaxentry.metrics` (the *residual*, feasible where <= 0):
 
 * entry **overshoot** (shallow bound), flown full lift down: the capture margin (highest
   altitude after the first periapsis, or the exit orbit's Keplerian apoapsis, minus the
   interface altitude). It is negative when captured and varies continuously across the
   capture boundary, unlike the boolean "captured"; a skip that re-enters counts as not
   captured (positive margin).
-* entry **undershoot** (steep bound), flown full lift up: the chosen limit metric (peak
-  load factor, peak heat rate or heat load) minus its limit.
+* entry **undershoot** (the limit's bound), flown full lift up: the chosen limit metric
+  (peak load factor, peak heat rate or heat load) minus its limit.
 * **aerocapture**: the exit orbit's apoapsis altitude minus the target, flown full lift
   down (the shallow, overshoot bound) and full lift up (the steep, undershoot bound).
 
-A solve that fails inside the bracket (for example an event root find at a tangency: an
-apex exactly at the interface) is treated as infeasible, so the bound is then the nearest
-feasible angle that solved normally, within the bisection tolerance of the failure.
-Roots are found by batched bisection (a fixed number of halvings of the bracket, the same
-for every element, so that a ``vmap`` over a corridor map does no wasted iterations and a
-bracket without a sign change gives its own status instead of an error). Derivatives use
-the implicit function theorem, d gamma* / d p = -(df/dp) / (df/dgamma) at the root, with
-both partials from one reverse-mode pass through the solve (a custom VJP), so ``jax.grad``
-of a bound or of the corridor width with respect to any float of the planet, the vehicle,
-the entry altitude and speed, or the limit works.
+**Which root.** A residual need not be monotone in gamma: a ballistic entry's peak load
+falls as the entry shallows, then rises again just steeper than the capture boundary (a
+barely captured flight pulls its peak on a late second descent), and the heat load grows
+as the entry shallows up to the capture boundary, then drops for a skip. So each residual
+is first scanned on ``scan_points`` equally spaced angles spanning the bracket (both ends
+included; one batched ``vmap``, the same points for every element and bound). Neighbouring
+points on opposite sides (f > 0 against f <= 0) are a *sign change*; their number is
+reported (``Corridor.overshoot_roots``, ``undershoot_roots``). The bound is the sign change
+its definition asks for, refined by bisection inside its grid cell to ``tol_deg``. The
+corridor being the interval of feasible entry angles adjacent to the overshoot:
+
+* entry overshoot (lift down): the **shallowest captured angle**, the sign change of the
+  capture margin nearest the shallow end of the bracket; shallower, up to the shallow end
+  (when it skips), no angle is captured.
+* entry undershoot for ``load_factor`` and ``heat_rate`` (peaks that grow as the entry
+  steepens), lift up: the **steepest angle such that every angle from it to the shallow
+  end of the bracket is within the limit**, the sign change nearest the shallow end. No
+  angle of [undershoot, overshoot] is over the limit. Where the flights just steeper than
+  the capture boundary are over it (the ballistic case above, with a limit between the
+  peak load's dip and its rise), the bound is the capture boundary itself: width about 0
+  (of either sign, by the tolerances), no feasible corridor adjoins the overshoot, and
+  ``undershoot_roots`` > 1 says that a feasible band lies further steep.
+* entry undershoot for ``heat_load`` (which grows as the entry shallows, so that its limit
+  bounds the corridor from the shallow side), lift up: the **shallowest angle such that
+  every angle from the steep end of the bracket to it is within the limit**, the sign
+  change nearest the *steep* end (the one nearest the shallow end is the heat load's drop
+  at the skip boundary, no limit). The feasible interval is then [steep end, min(this,
+  overshoot)]; the field keeps its name, and ``width`` is not a corridor width.
+* aerocapture overshoot (lift down): the **shallowest angle at which full lift down brings
+  the exit apoapsis down to the target**, the sign change nearest the shallow end.
+* aerocapture undershoot (lift up): the **steepest angle such that at every angle from it
+  to the shallow end full lift up keeps the exit apoapsis above the target**, the sign
+  change nearest the shallow end; steeper, even full lift up leaves the apoapsis below the
+  target (or captures the vehicle). Between the two bounds a bank profile between full
+  lift down and full lift up reaches the target.
+
+Every bound is reported on the f <= 0 side of its root, within ``tol_deg`` (captured;
+within the limit; apoapsis at most the target). Several sign changes keep the status
+``FOUND`` (the bound reported is the one asked for; code that checks ``FOUND`` keeps a
+valid bound), with the counts and ``Corridor.several_roots`` to tell. The scan resolves
+sign changes at least a grid spacing, (shallow - steep) / (scan_points - 1), apart; closer
+ones can be missed (narrow the bracket or raise ``scan_points``), so a count is a lower
+bound. With one sign change the bound is a plain bisection's of the whole bracket (with
+``scan_points = 2**k + 1`` the grid holds that bisection's points after k halvings, so
+the two agree to rounding; ``scan_points=2`` is that bisection).
+
+A solve that fails (for example an event root find at a tangency: an apex exactly at the
+interface) counts as infeasible (f = +inf), on the grid and in the bisection, so the bound
+is then the nearest feasible angle that solved normally, within the tolerance of the
+failure. The work is the same for every element (``scan_points`` solves, then a fixed
+number of halvings of one cell), so that a ``vmap`` over a corridor map does no wasted
+iterations and a bracket without a sign change gives its own status instead of an error.
+Derivatives use the implicit function theorem, d gamma* / d p = -(df/dp) / (df/dgamma) at
+the root, with both partials from one reverse-mode pass through the solve (a custom VJP),
+so ``jax.grad`` of a bound or of the corridor width with respect to any float of the
+planet, the vehicle, the entry altitude and speed, or the limit works (it has no meaning
+where the bound sits on a jump of the residual, such as the capture boundary above).
 """
 
 from __future__ import annotations
@@ -35,7 +82,7 @@ import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
-from jaxtyping import Array, ArrayLike, Float, Int, PyTree
+from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
 from ._metrics import MetricsOptions, _metrics_core
 from ._planet import Planet
@@ -53,11 +100,18 @@ KINDS = ("entry", "aerocapture")
 
 
 class CorridorStatus(enum.IntEnum):
-    """Per-bound status of :func:`corridor`."""
+    """Per-bound status of :func:`corridor`.
+
+    Several sign changes in the bracket do not get a status of their own: the bound is
+    then still the one its definition asks for (see :mod:`jaxentry._corridor`), so it is
+    ``FOUND``, and ``Corridor.overshoot_roots`` / ``undershoot_roots`` (or
+    ``Corridor.several_roots``) say how many the scan saw. Code that checks
+    ``status == FOUND`` keeps using a valid bound.
+    """
 
     FOUND = 0
-    NO_SIGN_CHANGE = 1  # the bracket's ends are on the same side: no bound inside it
-    FAILED = 2  # a solve at the bracket's ends or at the bound did not end normally
+    NO_SIGN_CHANGE = 1  # no sign change of the residual on the scan grid: no bound inside
+    FAILED = 2  # a solve at the bracket's ends did not end normally
 
 
 class LiftSign(AbstractAero):
@@ -80,15 +134,26 @@ class LiftSign(AbstractAero):
 class Corridor(eqx.Module):
     """Corridor bounds in entry flight-path angle [rad, negative below the horizontal].
 
+    Which root is each bound where the residual changes sign more than once in the
+    bracket: see :func:`corridor` (in short, the sign change nearest the shallow end of
+    the bracket, except for a ``heat_load`` limit: nearest the steep end).
+
     Attributes:
-        overshoot: the shallow bound (lift down): entry ("just captured") or aerocapture
-            (exit apoapsis at the target).
-        undershoot: the steep bound (lift up): entry (the limit reached) or aerocapture
-            (exit apoapsis at the target).
+        overshoot: the shallow bound (lift down): entry (the shallowest captured angle) or
+            aerocapture (the shallowest angle with the exit apoapsis at most the target).
+        undershoot: the limit's bound (lift up): entry (the steepest angle with every
+            angle from it to the shallow end within the limit; for ``heat_load``, the
+            shallowest with every angle from the steep end to it within the limit) or
+            aerocapture (the steepest angle with full lift up still reaching the target).
         overshoot_status, undershoot_status: :class:`CorridorStatus`; a bound that was not
             found is NaN.
         overshoot_residual, undershoot_residual: the root function at the bound [its
             units: length for margins and apoapses, the limit's units otherwise]; <= 0.
+        overshoot_roots, undershoot_roots: the number of sign changes of the residual
+            between neighbouring points of the scan grid (0 with ``NO_SIGN_CHANGE``; more
+            than 1: the bound is still the one the definition asks for, but the residual is
+            not monotone over the bracket). A lower bound on the true number: sign changes
+            closer than the grid spacing can be missed.
     """
 
     overshoot: Float[Array, "*batch"]
@@ -97,11 +162,18 @@ class Corridor(eqx.Module):
     undershoot_status: Int[Array, "*batch"]
     overshoot_residual: Float[Array, "*batch"]
     undershoot_residual: Float[Array, "*batch"]
+    overshoot_roots: Int[Array, "*batch"]
+    undershoot_roots: Int[Array, "*batch"]
 
     @property
     def width(self) -> Float[Array, "*batch"]:
         """overshoot - undershoot [rad] (positive for an open corridor)."""
         return self.overshoot - self.undershoot
+
+    @property
+    def several_roots(self) -> Bool[Array, "*batch"]:
+        """Whether either residual changes sign more than once on the scan grid."""
+        return (self.overshoot_roots > 1) | (self.undershoot_roots > 1)
 
     @property
     def overshoot_deg(self):
@@ -117,13 +189,12 @@ class Corridor(eqx.Module):
 
 
 class _Spec(eqx.Module):
-    """Static description of a bound problem."""
+    """Static description of a bound problem (the bracket itself is an array leaf)."""
 
     limit: str = eqx.field(static=True)
     options: MetricsOptions = eqx.field(static=True)
-    lo: float = eqx.field(static=True)
-    hi: float = eqx.field(static=True)
-    n_iter: int = eqx.field(static=True)
+    scan_points: int = eqx.field(static=True)
+    n_iter: int = eqx.field(static=True)  # halvings of a grid cell
 
 
 class _Bound(eqx.Module):
@@ -138,6 +209,9 @@ class _Bound(eqx.Module):
     aerocapture: Array  # bool: the margin is measured from the target apoapsis
     lift_sign: Array  # +1 lift up, -1 lift down
     floor: Array
+    from_steep: Array  # bool: the bound is the sign change nearest the steep end
+    lo: Array  # the bracket [rad]: steep end
+    hi: Array  # shallow end
 
 
 def _residual(gamma, b: _Bound, spec: _Spec):
@@ -165,34 +239,53 @@ def _residual(gamma, b: _Bound, spec: _Spec):
 
 
 def _bisect(b: _Bound, spec: _Spec):
+    """Scan the bracket, pick the sign change the definition asks for, bisect its cell."""
     b = jax.lax.stop_gradient(b)
-    lo, hi = jnp.asarray(spec.lo), jnp.asarray(spec.hi)
-    f_lo, ok_lo = _residual(lo, b, spec)
-    f_hi, ok_hi = _residual(hi, b, spec)
-    hi_positive = f_hi > 0
-    bracketed = (f_lo > 0) != hi_positive
+    n = spec.scan_points
+    k = jnp.arange(n)
+    # equally spaced, both ends exact: with n = 2**j + 1 these are the points a bisection
+    # of the whole bracket reaches after j halvings
+    grid = jnp.where(k == n - 1, b.hi, b.lo + (b.hi - b.lo) * (k / (n - 1)))
+    f_grid, ok_grid = jax.vmap(lambda g: _residual(g, b, spec))(grid)
+    # a failed solve counts as infeasible (f > 0), so that the reported (feasible) end is
+    # always a point whose solve ended normally
+    f_grid = jnp.where(ok_grid, f_grid, jnp.inf)
+    positive = f_grid > 0
+    change = positive[1:] != positive[:-1]  # per grid cell
+    n_roots = jnp.sum(change)
+    cells = jnp.arange(n - 1)
+    cell = jnp.where(
+        b.from_steep,
+        jnp.min(jnp.where(change, cells, n - 2)),
+        jnp.max(jnp.where(change, cells, 0)),
+    )
+    c_positive = positive[cell + 1]
 
-    def body(_, ab):
-        a, c = ab  # f(a) has the sign of f(lo), f(c) that of f(hi)
+    def body(_, state):
+        a, c, f_a, f_c = state  # f(a) has the sign of f(cell's steep end), f(c) the other's
         mid = 0.5 * (a + c)
         f_mid, ok_mid = _residual(mid, b, spec)
-        # a failed solve inside the bracket counts as infeasible (f > 0), so that the
-        # reported (feasible) end is always a point whose solve ended normally
         f_mid = jnp.where(ok_mid, f_mid, jnp.inf)
-        towards_hi = (f_mid > 0) == hi_positive
-        return jnp.where(towards_hi, a, mid), jnp.where(towards_hi, mid, c)
+        towards_c = (f_mid > 0) == c_positive
+        return (
+            jnp.where(towards_c, a, mid),
+            jnp.where(towards_c, mid, c),
+            jnp.where(towards_c, f_a, f_mid),
+            jnp.where(towards_c, f_mid, f_c),
+        )
 
-    a, c = jax.lax.fori_loop(0, spec.n_iter, body, (lo, hi))
+    state = (grid[cell], grid[cell + 1], f_grid[cell], f_grid[cell + 1])
+    a, c, f_a, f_c = jax.lax.fori_loop(0, spec.n_iter, body, state)
     # report the feasible (f <= 0) end: captured, within the limit, apoapsis <= target
-    gamma = jnp.where(hi_positive, a, c)
-    f, ok = _residual(gamma, b, spec)
+    gamma = jnp.where(c_positive, a, c)
+    f = jnp.where(c_positive, f_a, f_c)
     status = jnp.where(
-        ~(ok_lo & ok_hi) | ~ok,
+        ~(ok_grid[0] & ok_grid[-1]) | ((n_roots > 0) & ~(f <= 0)),
         CorridorStatus.FAILED,
-        jnp.where(bracketed, CorridorStatus.FOUND, CorridorStatus.NO_SIGN_CHANGE),
+        jnp.where(n_roots > 0, CorridorStatus.FOUND, CorridorStatus.NO_SIGN_CHANGE),
     )
     found = status == CorridorStatus.FOUND
-    return jnp.where(found, gamma, jnp.nan), status, jnp.where(found, f, jnp.nan)
+    return jnp.where(found, gamma, jnp.nan), status, jnp.where(found, f, jnp.nan), n_roots
 
 
 @eqx.filter_custom_vjp
@@ -216,22 +309,26 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     # a bound that was not found (NaN) gets a zero cotangent, not a NaN that would spread
     # through shared leaves of a batch
     found = jnp.isfinite(gamma)
-    d_gamma, d_b = eqx.filter_grad(f)((jnp.where(found, gamma, spec.lo), b))
+    d_gamma, d_b = eqx.filter_grad(f)((jnp.where(found, gamma, b.lo), b))
     use = found & jnp.isfinite(d_gamma) & (d_gamma != 0)
     scale = jnp.where(use, -g_out / jnp.where(use, d_gamma, 1.0), 0.0)
     return jtu.tree_map(lambda d: jnp.where(use, scale * d, 0.0), d_b)
 
 
 def _batched(f, inner_axes, n_extra: int):
-    """vmap ``f(common, per_bound, *extra)`` over the two bounds, then over the batch."""
+    """vmap ``f(common, per_bound, *extra)`` over the two bounds, then over the batch.
+
+    ``inner_axes`` is None (no batch) or the batch's ``in_axes`` for (common, per_bound).
+    """
     if inner_axes is not None:
-        f = jax.vmap(f, in_axes=(inner_axes, None) + (0,) * n_extra)
+        f = jax.vmap(f, in_axes=tuple(inner_axes) + (0,) * n_extra)
     return jax.vmap(f, in_axes=(None, 0) + (0,) * n_extra)
 
 
 @eqx.filter_jit
 def _find_bounds(common, per_bound, spec: _Spec, inner_axes):
-    """The bisection (no derivatives): its compilation is shared by plain and grad calls."""
+    """The scan and bisection (no derivatives): its compilation is shared by plain and
+    grad calls."""
 
     def one(c, p):
         return _bisect(_Bound(*c, *p), spec)
@@ -256,8 +353,27 @@ def _solve_bounds(common, per_bound, spec: _Spec, inner_axes):
     found = _find_bounds(
         jax.lax.stop_gradient(common), jax.lax.stop_gradient(per_bound), spec, inner_axes
     )
-    gamma, status, resid = found
-    return _attach_bounds(common, per_bound, gamma, spec, inner_axes), status, resid
+    gamma, status, resid, roots = found
+    return _attach_bounds(common, per_bound, gamma, spec, inner_axes), status, resid, roots
+
+
+def _batch_value(name: str, value, n: int | None):
+    """A limit or target: 0-d (shared) or 1-d of the batch length N; returns (value, N)."""
+    value = as_float(value)
+    if value.ndim > 1:
+        raise ValueError(
+            f"{name} must be a scalar or a 1-D array (one value per batch element); got "
+            f"shape {value.shape}"
+        )
+    if value.ndim == 1:
+        if n is None:
+            n = value.shape[0]
+        elif value.shape[0] != n:
+            raise ValueError(
+                f"{name} has length {value.shape[0]}; expected length {n} (the batch length "
+                f"N of the batched inputs) or a scalar shared by the batch"
+            )
+    return value, n
 
 
 def corridor(
@@ -268,17 +384,44 @@ def corridor(
     *,
     kind: str = "entry",
     limit: str = "load_factor",
-    limit_value: Float[ArrayLike, ""] | None = None,
-    target_apoapsis: Float[ArrayLike, ""] | None = None,
+    limit_value: Float[ArrayLike, "*batch"] | None = None,
+    target_apoapsis: Float[ArrayLike, "*batch"] | None = None,
     lift_modulation: bool = True,
     bracket_deg: tuple[float, float] = (-40.0, -0.01),
     tol_deg: float = 1e-7,
+    scan_points: int = 33,
     in_axes: PyTree = (None, None, 0, 0),
     floor_altitude: Float[ArrayLike, ""] = 0.0,
     options: MetricsOptions | None = None,
     **option_kwargs,
 ) -> Corridor:
     """Entry or aerocapture corridor in entry flight-path angle (batched, differentiable).
+
+    Each bound's residual is scanned on ``scan_points`` equally spaced angles of the
+    bracket; where it changes sign more than once, the bound reported is the one its
+    definition asks for, and ``overshoot_roots`` / ``undershoot_roots`` count the sign
+    changes (the status stays ``FOUND``). The definitions (more in
+    :mod:`jaxentry._corridor`), the corridor being the feasible interval adjacent to the
+    overshoot:
+
+    * overshoot: the shallowest captured angle (lift down), the sign change nearest the
+      shallow end of the bracket; for aerocapture the shallowest angle at which full lift
+      down brings the exit apoapsis to the target or below.
+    * undershoot, ``load_factor`` or ``heat_rate``: the steepest angle (lift up) such that
+      every angle from it to the shallow end is within the limit, the sign change nearest
+      the shallow end. No angle of [undershoot, overshoot] exceeds the limit; if the
+      flights just steeper than the capture boundary already exceed it (a ballistic
+      vehicle's peak load rises again there), the bound is the capture boundary (width
+      about 0) and ``undershoot_roots`` > 1 flags the feasible band further steep.
+    * undershoot, ``heat_load`` (which grows as the entry shallows, so limits the corridor
+      from the shallow side): the shallowest angle such that every angle from the steep
+      end to it is within the limit, the sign change nearest the steep end.
+    * undershoot, aerocapture: the steepest angle such that at every angle from it to the
+      shallow end full lift up keeps the exit apoapsis above the target.
+
+    Every bound is reported on the feasible (residual <= 0) side of its root, within
+    ``tol_deg``. With one sign change on the scan the result is that of a bisection of
+    the whole bracket (to rounding with ``scan_points = 2**k + 1``).
 
     Arguments:
         planet, vehicle: the problem (user's units). ``vehicle.aero``'s lift is taken as
@@ -287,17 +430,27 @@ def corridor(
         entry_altitude: the interface altitude [length], where the flight starts and above
             which a climbing vehicle has skipped out.
         entry_speed: entry speed [length/time].
-        kind: ``"entry"`` (overshoot = shallowest captured entry, undershoot = steepest
-            entry within the limit) or ``"aerocapture"`` (both bounds reach
-            ``target_apoapsis``).
+        kind: ``"entry"`` (overshoot = shallowest captured entry, undershoot = the limit's
+            bound) or ``"aerocapture"`` (both bounds reach ``target_apoapsis``).
         limit, limit_value: for ``kind="entry"``: ``"load_factor"`` [Earth g],
             ``"heat_rate"`` [W/m^2 in SI] or ``"heat_load"`` [J/m^2 in SI] and its limit.
             (Heat limits need ``vehicle.nose_radius``. Heat load usually falls as the entry
             steepens; its bound then limits from the shallow side.)
         target_apoapsis: for ``kind="aerocapture"``, the exit orbit's apoapsis altitude
             [length].
-        bracket_deg: the flight-path angles [deg] searched, (steep, shallow).
+            ``limit_value`` and ``target_apoapsis`` are batched by their shape, whatever
+            ``in_axes``: a scalar is shared by every element, a 1-D array of length N
+            gives each element its own (N is the batch length of the other batched inputs,
+            or the array's length if nothing else is batched).
+        bracket_deg: the flight-path angles [deg] searched, (steep, shallow). It is an
+            array input of the compiled kernel: another bracket with the same number of
+            halvings does not recompile.
         tol_deg: bisection tolerance [deg]; the bound is within it of the exact root.
+        scan_points: number of equally spaced angles (>= 2, static) on which the residual
+            is scanned for sign changes before the bisection; sign changes at least
+            (shallow - steep) / (scan_points - 1) apart are resolved. Each bound costs
+            ``scan_points`` solves (one batched call) plus log2(cell / tol_deg) halvings
+            of the chosen cell; 2 is a plain bisection of the bracket's ends.
         in_axes: ``jax.vmap``-style prefix over ``(planet, vehicle, entry_altitude,
             entry_speed)``, entries 0 (batched, leading axis N; 0-d leaves broadcast) or
             None. The default batches altitude and speed: pass arrays of speeds for a
@@ -309,7 +462,8 @@ def corridor(
         :class:`Corridor` with the batch shape (N,) or scalars.
 
     Raises:
-        ValueError: for a bad kind, limit or bracket, or a missing limit or target.
+        ValueError: for a bad kind, limit, bracket or scan, a missing limit or target, or
+            a ``limit_value`` / ``target_apoapsis`` whose length is not the batch length.
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}; got {kind!r}")
@@ -320,45 +474,60 @@ def corridor(
         raise ValueError(f"bracket_deg must satisfy -90 <= steep < shallow <= 0; got {bracket_deg}")
     if not tol_deg > 0:
         raise ValueError(f"tol_deg must be > 0; got {tol_deg}")
+    if isinstance(scan_points, bool) or not isinstance(scan_points, int) or scan_points < 2:
+        raise ValueError(f"scan_points must be an int >= 2; got {scan_points!r}")
     if kind == "entry":
         if limit_value is None:
             raise ValueError("limit_value must be given (> 0) for kind='entry'")
         check_positive("limit_value", limit_value)
         if limit != "load_factor" and vehicle.nose_radius is None:
             raise ValueError(f"limit={limit!r} needs vehicle.nose_radius (> 0, length)")
+        value_name, value = "limit_value", limit_value
     else:
         if target_apoapsis is None:
             raise ValueError("target_apoapsis must be given (length) for kind='aerocapture'")
         check_range("target_apoapsis", target_apoapsis, 0.0, np.inf, lo_open=True)
+        value_name, value = "target_apoapsis", target_apoapsis
     check_positive("entry_speed", entry_speed, unit="(length/time)")
     check_range("entry_altitude", entry_altitude, 0.0, np.inf, lo_open=True)
     if options is None:
         options = MetricsOptions(**option_kwargs)
     elif option_kwargs:
         raise ValueError("give either options or option keywords, not both")
-    n_iter = max(1, math.ceil(math.log2((hi - lo) / tol_deg)))
-    spec = _Spec(limit, options, math.radians(lo), math.radians(hi), n_iter)
+    n_iter = max(1, math.ceil(math.log2((hi - lo) / (scan_points - 1) / tol_deg)))
+    spec = _Spec(limit, options, scan_points, n_iter)
 
     inputs = (planet, vehicle, as_float(entry_altitude), as_float(entry_speed))
     mask = batch_mask(inputs, in_axes)
-    batched, shared, n = split_batch(inputs, in_axes)
+    batched, shared, n_inputs = split_batch(inputs, in_axes)
     common = eqx.combine(jtu.tree_map(jnp.asarray, batched), shared)
-    inner_axes = None if n is None else jtu.tree_map(lambda m: 0 if m else None, mask)
+    value, n = _batch_value(value_name, value, n_inputs)
     sign_over = -1.0 if lift_modulation else 1.0
-    if kind == "entry":
-        target = jnp.stack([as_float(0.0), as_float(limit_value)])
-        use_margin = jnp.array([True, False])
-    else:
-        target = jnp.stack([as_float(target_apoapsis)] * 2)
-        use_margin = jnp.array([True, True])
-    per_bound = (
-        target,
-        use_margin,
+    per_bound = [
+        None,  # the target, below
+        jnp.array([True, kind == "aerocapture"]),  # use_margin
         jnp.full((2,), kind == "aerocapture"),
         jnp.array([sign_over, 1.0]),
         jnp.full((2,), as_float(floor_altitude)),
-    )
-    gamma, status, resid = _solve_bounds(common, per_bound, spec, inner_axes)
+        jnp.array([False, kind == "entry" and limit == "heat_load"]),  # from_steep
+        jnp.full((2,), math.radians(lo)),
+        jnp.full((2,), math.radians(hi)),
+    ]
+    if n is None:
+        inner_axes = None
+    else:
+        # the target is batched (a shared one broadcast), so that a batch of limits and a
+        # shared limit run the same compiled kernel
+        value = jnp.broadcast_to(value, (n,))
+        common_axes = None
+        if n_inputs is not None:
+            common_axes = jtu.tree_map(lambda m: 0 if m else None, mask)
+        inner_axes = (common_axes, (0,) + (None,) * (len(per_bound) - 1))
+    if kind == "entry":
+        per_bound[0] = jnp.stack([jnp.zeros_like(value), value])
+    else:
+        per_bound[0] = jnp.stack([value, value])
+    gamma, status, resid, roots = _solve_bounds(common, tuple(per_bound), spec, inner_axes)
     return Corridor(
         overshoot=gamma[0],
         undershoot=gamma[1],
@@ -366,4 +535,6 @@ def corridor(
         undershoot_status=status[1].astype(jnp.int32),
         overshoot_residual=resid[0],
         undershoot_residual=resid[1],
+        overshoot_roots=roots[0].astype(jnp.int32),
+        undershoot_roots=roots[1].astype(jnp.int32),
     )
