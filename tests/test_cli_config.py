@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from jaxentry._cli import main
-from jaxentry._cli_common import load_config
+from jaxentry.cli import main
+from jaxentry.cli._common import load_config
 
 
 @pytest.mark.parametrize("cmd", ["sweep", "corridor"])

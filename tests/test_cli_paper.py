@@ -6,7 +6,7 @@ import json
 import subprocess
 import sys
 
-from jaxentry._cli import main
+from jaxentry.cli import main
 
 
 def test_paper_table_output(capsys):
@@ -27,7 +27,7 @@ def test_paper_csv_and_json(capsys):
 
 def test_console_script_reports_bad_input():
     r = subprocess.run(
-        [sys.executable, "-m", "jaxentry._cli", "paper", "--tables", "7"],
+        [sys.executable, "-m", "jaxentry.cli", "paper", "--tables", "7"],
         capture_output=True,
         text=True,
     )

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from jaxentry._cli import main
+from jaxentry.cli import main
 
 
 def test_sweep_cli_writes_csv_and_figure(tmp_path):

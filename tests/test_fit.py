@@ -114,7 +114,7 @@ def test_bad_arguments(table3):
 def test_cli_fit(capsys):
     import json
 
-    from jaxentry._cli import main
+    from jaxentry.cli import main
 
     assert main(["fit", "--n-altitudes", "20", "--format", "json"]) == 0
     rows = json.loads(capsys.readouterr().out)

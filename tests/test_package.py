@@ -13,7 +13,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 
 import jaxentry
-from jaxentry._cli import main
+from jaxentry.cli import main
 
 PYPROJECT = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
 
@@ -36,7 +36,7 @@ def test_matplotlib_is_an_optional_extra():
 
 
 def test_import_jaxentry_does_not_import_matplotlib():
-    code = "import sys, jaxentry, jaxentry._cli; assert 'matplotlib' not in sys.modules"
+    code = "import sys, jaxentry, jaxentry.cli; assert 'matplotlib' not in sys.modules"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
 

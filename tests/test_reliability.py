@@ -14,9 +14,9 @@ import optimistix as optx
 import pytest
 
 import jaxentry as je
-from jaxentry._rootfind import Chandrupatla
 from jaxentry.aero import ParabolicPolar
 from jaxentry.programs import LiftProgram, PiecewiseLinear
+from jaxentry.solvers._rootfind import Chandrupatla
 
 EARTH = je.planets.EARTH
 FLOAT_FIELDS = [

@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 from jaxentry import paper
-from jaxentry._cli import main
+from jaxentry.cli import main
 
 
 def test_paper_series_columns_csv(capsys):

@@ -9,8 +9,8 @@ import pytest
 
 import jaxentry
 from jaxentry import paper
-from jaxentry._quadrature import ChebyshevQuadrature
-from jaxentry._series import default_nodes
+from jaxentry.solvers._quadrature import ChebyshevQuadrature
+from jaxentry.solvers._series import default_nodes
 
 
 def _exact(a, m, s):

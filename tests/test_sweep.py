@@ -15,7 +15,7 @@ import pytest
 
 import jaxentry as je
 from jaxentry import aero
-from jaxentry._sweep import _kernel
+from jaxentry.studies._sweep import _kernel
 
 EARTH = je.planets.EARTH
 OPTS = je.MetricsOptions(rtol=1e-8, atol=1e-10, max_events=4)

@@ -16,10 +16,13 @@ from . import (
     planets,
     programs,
 )
-from ._corridor import Corridor, CorridorStatus, LiftSign, corridor
-from ._exact import solve_exact
-from ._fit import FitResult, FitTarget, fit_lift_program
-from ._metrics import (
+from .core._status import Status, status_message
+from .equations._problem import EntryProblem
+from .models._planet import Planet
+from .models._state import EntryState
+from .models._vehicle import Vehicle
+from .solvers._exact import solve_exact
+from .solvers._metrics import (
     Metrics,
     MetricsOptions,
     Outcome,
@@ -28,7 +31,11 @@ from ._metrics import (
     load_factor,
     metrics,
 )
-from ._optimise import (
+from .solvers._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
+from .solvers._trajectory import SeriesDiagnostics, Trajectory
+from .studies._corridor import Corridor, CorridorStatus, LiftSign, corridor
+from .studies._fit import FitResult, FitTarget, fit_lift_program
+from .studies._optimise import (
     Constraint,
     OptimiseResult,
     final_altitude_window,
@@ -38,9 +45,7 @@ from ._optimise import (
     no_skip_out,
     optimise_program,
 )
-from ._planet import Planet
-from ._problem import EntryProblem
-from ._sensitivity import (
+from .studies._sensitivity import (
     LinearCovariance,
     MonteCarloResult,
     Sensitivities,
@@ -49,12 +54,7 @@ from ._sensitivity import (
     sensitivities,
     set_parameters,
 )
-from ._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
-from ._state import EntryState
-from ._status import Status, status_message
-from ._sweep import MetricsFn, SweepResult, sweep
-from ._trajectory import SeriesDiagnostics, Trajectory
-from ._vehicle import Vehicle
+from .studies._sweep import MetricsFn, SweepResult, sweep
 
 try:  # the version is written once, in pyproject.toml
     __version__ = _metadata.version("jaxentry")

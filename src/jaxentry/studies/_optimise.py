@@ -27,12 +27,12 @@ import numpy as np
 from jax.flatten_util import ravel_pytree
 from jaxtyping import ArrayLike, Float, PyTree
 
-from ._metrics import MetricsOptions, metrics
-from ._planet import Planet
+from ..models._planet import Planet
+from ..models._programs import default_parameters
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._metrics import MetricsOptions, metrics
 from ._sensitivity import METRIC_OUTPUTS
-from ._state import EntryState
-from ._vehicle import Vehicle
-from .programs import default_parameters
 
 __all__ = [
     "Constraint",

@@ -7,9 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._validate import Rule, as_float
-from ._validity import check
-from .atmosphere import AbstractAtmosphere
+from ..core._validate import Rule, as_float
+from ..core._validity import check
+from ._atmosphere import AbstractAtmosphere
 
 __all__ = ["Planet"]
 

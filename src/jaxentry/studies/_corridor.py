@@ -84,14 +84,14 @@ import jax.tree_util as jtu
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
-from ._metrics import MetricsOptions, _metrics_core
-from ._planet import Planet
-from ._problem import EntryProblem
-from ._state import EntryState
+from ..core._validate import as_float, check_positive, check_range
+from ..equations._problem import EntryProblem
+from ..models._aero import AbstractAero
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._metrics import MetricsOptions, _metrics_core
 from ._sweep import batch_mask, split_batch
-from ._validate import as_float, check_positive, check_range
-from ._vehicle import Vehicle
-from .aero import AbstractAero
 
 __all__ = ["corridor", "Corridor", "CorridorStatus", "LiftSign", "LIMITS", "KINDS"]
 
@@ -103,7 +103,7 @@ class CorridorStatus(enum.IntEnum):
     """Per-bound status of :func:`corridor`.
 
     Several sign changes in the bracket do not get a status of their own: the bound is
-    then still the one its definition asks for (see :mod:`jaxentry._corridor`), so it is
+    then still the one its definition asks for (see :mod:`jaxentry.studies._corridor`), so it is
     ``FOUND``, and ``Corridor.overshoot_roots`` / ``undershoot_roots`` (or
     ``Corridor.several_roots``) say how many the scan saw. Code that checks
     ``status == FOUND`` keeps using a valid bound.
@@ -401,7 +401,7 @@ def corridor(
     bracket; where it changes sign more than once, the bound reported is the one its
     definition asks for, and ``overshoot_roots`` / ``undershoot_roots`` count the sign
     changes (the status stays ``FOUND``). The definitions (more in
-    :mod:`jaxentry._corridor`), the corridor being the feasible interval adjacent to the
+    :mod:`jaxentry.studies._corridor`), the corridor being the feasible interval adjacent to the
     overshoot:
 
     * overshoot: the shallowest captured angle (lift down), the sign change nearest the

@@ -29,14 +29,14 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
-from ._metrics import Metrics, MetricsOptions, _metrics_core
-from ._planet import Planet
-from ._problem import EntryProblem
-from ._segments import default_max_time, default_min_speed
-from ._state import EntryState
-from ._status import Status
-from ._validate import as_float
-from ._vehicle import Vehicle
+from ..core._status import Status
+from ..core._validate import as_float
+from ..equations._problem import EntryProblem
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._metrics import Metrics, MetricsOptions, _metrics_core
+from ..solvers._segments import default_max_time, default_min_speed
 
 __all__ = ["sweep", "SweepResult", "MetricsFn", "split_batch"]
 
@@ -206,7 +206,7 @@ class SweepResult:
         return cols
 
     def rows(self) -> list[dict]:
-        """One dict per trajectory (for :func:`jaxentry._output.render`)."""
+        """One dict per trajectory (for :func:`jaxentry.cli._output.render`)."""
         cols = self.columns()
         keys = list(cols)
         return [{k: cols[k][i].item() for k in keys} for i in range(self.n)]

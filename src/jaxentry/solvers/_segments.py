@@ -15,11 +15,11 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float
 
-from ._dynamics import time_vector_field
-from ._problem import EntryProblem
-from ._state import EntryState
-from ._status import Status
-from ._validity import entry_items, holds, planet_items, vehicle_items
+from ..core._status import Status
+from ..core._validity import entry_items, holds, planet_items, vehicle_items
+from ..equations._dynamics import time_vector_field
+from ..equations._problem import EntryProblem
+from ..models._state import EntryState
 
 RUNNING = -1  # not a Status: "this segment ended at a non-terminal event"
 
@@ -65,7 +65,7 @@ def problem_items(problem: EntryProblem) -> list:
 
 def input_ok(problem: EntryProblem, alts, ts, floor, limits=()) -> Bool[Array, ""]:
     """Traced validity of the inputs: the same items that raise when concrete
-    (:mod:`jaxentry._validity`), plus the requested outputs and ``limits`` items."""
+    (:mod:`jaxentry.core._validity`), plus the requested outputs and ``limits`` items."""
     e = problem.entry
     ok = holds(problem_items(problem) + list(limits))
     ok &= e.altitude > floor

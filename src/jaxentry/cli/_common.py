@@ -9,7 +9,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10: the tomli backport (a dependency there)
     import tomli as tomllib
 
-from . import planets
+from .. import planets
 
 PLANETS = {
     "earth": planets.EARTH,

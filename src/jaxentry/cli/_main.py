@@ -1,6 +1,6 @@
 """The ``jaxentry`` command line: a thin layer over the library, no physics here.
 
-Each subcommand lives in its own ``_cli_<name>.py`` module exposing ``register(subparsers)``,
+Each subcommand lives in its own module of :mod:`jaxentry.cli` exposing ``register(subparsers)``,
 which adds an argparse parser whose default ``func`` runs the command and returns an exit code.
 """
 
@@ -9,7 +9,10 @@ from __future__ import annotations
 import argparse
 import sys
 
-from . import _cli_corridor, _cli_fit, _cli_paper, _cli_sweep
+from . import _corridor as _cli_corridor
+from . import _fit as _cli_fit
+from . import _paper as _cli_paper
+from . import _sweep as _cli_sweep
 
 _COMMANDS = [
     _cli_paper.register,
@@ -24,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="jaxentry",
         description="Differentiable planar atmospheric entry: exact and series solutions.",
     )
-    from . import __version__
+    from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"jaxentry {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)

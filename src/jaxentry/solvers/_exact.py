@@ -16,9 +16,21 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._dynamics import check_equations
-from ._planet import Planet
-from ._problem import EntryProblem
+from ..core._status import Status
+from ..core._validate import as_float, check_altitudes, concrete_array
+from ..core._validity import (
+    check,
+    check_below,
+    entry_items,
+    limit_items,
+    planet_items,
+    vehicle_items,
+)
+from ..equations._dynamics import check_equations
+from ..equations._problem import EntryProblem
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
 from ._rootfind import event_root_finder
 from ._segments import (
     RUNNING,
@@ -33,19 +45,7 @@ from ._segments import (
     root_tolerance,
     sanitise,
 )
-from ._state import EntryState
-from ._status import Status
 from ._trajectory import Trajectory
-from ._validate import as_float, check_altitudes, concrete_array
-from ._validity import (
-    check,
-    check_below,
-    entry_items,
-    limit_items,
-    planet_items,
-    vehicle_items,
-)
-from ._vehicle import Vehicle
 
 __all__ = ["solve_exact", "ExactOptions"]
 

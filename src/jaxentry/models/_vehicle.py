@@ -6,9 +6,9 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ._validate import Rule, as_float, check_positive
-from ._validity import check
-from .aero import AbstractAero
+from ..core._validate import Rule, as_float, check_positive
+from ..core._validity import check
+from ._aero import AbstractAero
 
 __all__ = ["Vehicle"]
 

@@ -31,11 +31,11 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
-from ._exact import solve_exact
-from ._metrics import Metrics, MetricsOptions, metrics
-from ._planet import Planet
-from ._state import EntryState
-from ._vehicle import Vehicle
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._exact import solve_exact
+from ..solvers._metrics import Metrics, MetricsOptions, metrics
 
 __all__ = [
     "Sensitivities",

@@ -7,11 +7,11 @@ import json
 import jax.numpy as jnp
 import numpy as np
 
-from ._cli_common import apply_config, planet, pyplot
-from ._corridor import KINDS, LIMITS, corridor
+from ..models._aero import Constant
+from ..models._vehicle import Vehicle
+from ..studies._corridor import KINDS, LIMITS, corridor
+from ._common import apply_config, planet, pyplot
 from ._output import render
-from ._vehicle import Vehicle
-from .aero import Constant
 
 
 def register(sub) -> None:

@@ -12,7 +12,7 @@ as a root-found event with a real-valued condition:
   (altitude maximum, downwards).
 
 ``d n / d t`` is the exact derivative along the solution: the Jacobian-vector product of
-the load with the vector field :func:`jaxentry._dynamics.time_vector_field`. Peaks are
+the load with the vector field :func:`jaxentry.equations._dynamics.time_vector_field`. Peaks are
 therefore the solver's own, to the root finder's tolerance, and differentiable (the
 event time has a derivative because the condition is real-valued). The global peaks are
 the largest over all extrema and end points found.
@@ -28,10 +28,22 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
-from ._dynamics import check_equations, time_vector_field
+from ..core._status import Outcome, Status
+from ..core._validate import as_float
+from ..core._validity import (
+    check,
+    check_below,
+    entry_items,
+    limit_items,
+    planet_items,
+    vehicle_items,
+)
+from ..equations._dynamics import check_equations, time_vector_field
+from ..equations._problem import EntryProblem
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
 from ._exact import DEFAULT_ADJOINT
-from ._planet import Planet
-from ._problem import EntryProblem
 from ._rootfind import event_root_finder
 from ._segments import (
     RUNNING,
@@ -45,18 +57,6 @@ from ._segments import (
     integrate,
     sanitise,
 )
-from ._state import EntryState
-from ._status import Outcome, Status
-from ._validate import as_float
-from ._validity import (
-    check,
-    check_below,
-    entry_items,
-    limit_items,
-    planet_items,
-    vehicle_items,
-)
-from ._vehicle import Vehicle
 
 __all__ = [
     "Metrics",

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import paper
-from ._exact import solve_exact
+from .. import paper
+from ..solvers._exact import solve_exact
+from ..solvers._series import solve_series
 from ._output import FORMATS, render
-from ._series import solve_series
 
 
 def register(sub) -> None:

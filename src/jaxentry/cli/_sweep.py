@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._cli_common import apply_config, planet, pyplot
-from ._metrics import MetricsOptions
-from ._state import EntryState
-from ._sweep import sweep
-from ._vehicle import Vehicle
-from .aero import Constant
+from ..models._aero import Constant
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._metrics import MetricsOptions
+from ..studies._sweep import sweep
+from ._common import apply_config, planet, pyplot
 
 
 def register(sub) -> None:

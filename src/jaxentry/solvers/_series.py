@@ -39,15 +39,8 @@ import numpy as np
 from jax.experimental import jet
 from jaxtyping import Array, ArrayLike, Float
 
-from ._dynamics import check_equations, log_density_vector_field
-from ._planet import Planet
-from ._problem import EntryProblem
-from ._quadrature import ChebyshevQuadrature
-from ._segments import sanitise as _sanitise
-from ._state import EntryState
-from ._status import Status
-from ._trajectory import SeriesDiagnostics, Trajectory
-from ._validate import (
+from ..core._status import Status
+from ..core._validate import (
     as_float,
     check_altitudes,
     check_finite,
@@ -55,7 +48,14 @@ from ._validate import (
     check_range,
     concrete_array,
 )
-from ._vehicle import Vehicle
+from ..equations._dynamics import check_equations, log_density_vector_field
+from ..equations._problem import EntryProblem
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ._quadrature import ChebyshevQuadrature
+from ._segments import sanitise as _sanitise
+from ._trajectory import SeriesDiagnostics, Trajectory
 
 __all__ = [
     "solve_series",

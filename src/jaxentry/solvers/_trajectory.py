@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
-from ._status import Status, status_message
+from ..core._status import Status, status_message
 
 __all__ = ["Trajectory", "SeriesDiagnostics"]
 

@@ -12,11 +12,11 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._planet import Planet
-from ._state import EntryState
-from ._vehicle import Vehicle
-from .aero import FlightCondition
-from .atmosphere import Exponential
+from ..models._aero import FlightCondition
+from ..models._atmosphere import Exponential
+from ..models._planet import Planet
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
 
 __all__ = ["EntryProblem"]
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import paper
-from ._exact import solve_exact
-from ._fit import METHODS, MODELS, FitTarget, fit_lift_program
+from .. import paper
+from ..models._aero import ParabolicPolar, Polynomial
+from ..models._vehicle import Vehicle
+from ..solvers._exact import solve_exact
+from ..studies._fit import METHODS, MODELS, FitTarget, fit_lift_program
 from ._output import FORMATS, render
-from ._vehicle import Vehicle
-from .aero import ParabolicPolar, Polynomial
 
 
 def register(sub) -> None:

@@ -32,13 +32,13 @@ import optax
 from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
-from ._exact import solve_exact
-from ._planet import Planet
-from ._state import EntryState
-from ._trajectory import Trajectory
-from ._validate import as_float, check_positive
-from ._vehicle import Vehicle
-from .programs import default_parameters
+from ..core._validate import as_float, check_positive
+from ..models._planet import Planet
+from ..models._programs import default_parameters
+from ..models._state import EntryState
+from ..models._vehicle import Vehicle
+from ..solvers._exact import solve_exact
+from ..solvers._trajectory import Trajectory
 
 __all__ = ["FitTarget", "FitResult", "fit_lift_program", "MODELS", "METHODS"]
 
@@ -157,7 +157,7 @@ def _model_trajectory(args: _Args, vehicle: Vehicle, model: str, forward: bool, 
             adjoint=diffrax.ForwardMode() if forward else None,
             **kw,
         )
-    from . import _series  # noqa: PLC0415  (written by another module; imported lazily)
+    from ..solvers import _series  # noqa: PLC0415  (written by another module; imported lazily)
 
     return _series.solve_series(args.planet, vehicle, args.entry, altitudes=tgt.altitudes, **kw)
 

@@ -11,7 +11,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ._validate import as_float
+from ..core._validate import as_float
 
 __all__ = ["EntryState"]
 

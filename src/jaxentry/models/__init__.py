@@ -1,0 +1,4 @@
+"""Models layer: entry state, planets, vehicles, atmospheres, aerodynamics, programs, paper cases.
+
+Imports only :mod:`jaxentry.core`.
+"""

@@ -1,0 +1,241 @@
+"""Aerodynamic models: lift and drag coefficients from the flight condition.
+
+An aero model is an :class:`equinox.Module` called with a :class:`FlightCondition` and
+returning ``(C_L, C_D)``. Model parameters are array leaves so that they can be fitted
+(``jax.grad``) and batched (``jax.vmap``). Quantities in the flight condition are in the
+user's own consistent units (SI or ft-slug-s); the coefficients are dimensionless.
+
+Lift is positive "up" (it turns the flight path upward, away from the planet).
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Callable
+from typing import Any
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float, PyTree
+
+from ..core._validate import as_float
+from ..core._validity import finite_leaves
+
+__all__ = [
+    "FlightCondition",
+    "AbstractAero",
+    "Constant",
+    "Polynomial",
+    "ParabolicPolar",
+    "Tabulated",
+    "FromCallable",
+]
+
+
+class FlightCondition(eqx.Module):
+    """The flight condition an aero model sees (dimensional, user's units).
+
+    Attributes:
+        speed: speed relative to the planet [length/time].
+        density: atmospheric density [mass/length^3].
+        altitude: altitude above the surface [length].
+        entry_speed: speed at the entry point [length/time].
+        entry_density: density at the entry altitude [mass/length^3].
+        time: time since entry [time]. The series solver has no time axis and passes NaN,
+            so a time-dependent program gives a non-finite status there, never a silent
+            wrong answer.
+        flight_path_angle: flight-path angle [rad], negative below the horizontal.
+        circular_speed: sqrt(mu / R) of the planet [length/time].
+        radius: the planet's radius [length].
+    """
+
+    speed: Float[Array, ""]
+    density: Float[Array, ""]
+    altitude: Float[Array, ""]
+    entry_speed: Float[Array, ""]
+    entry_density: Float[Array, ""]
+    time: Float[Array, ""]
+    flight_path_angle: Float[Array, ""]
+    circular_speed: Float[Array, ""]
+    radius: Float[Array, ""]
+
+
+class AbstractAero(eqx.Module):
+    """Base class: ``model(condition) -> (C_L, C_D)``."""
+
+    @abc.abstractmethod
+    def __call__(self, condition: FlightCondition) -> tuple[Float[Array, ""], Float[Array, ""]]:
+        """Lift and drag coefficients (dimensionless) at ``condition``."""
+
+    def reference_drag(self) -> Float[Array, ""] | None:
+        """A representative C_D (for ballistic-coefficient conversions), if the model has one."""
+        return None
+
+    def validity(self) -> list:
+        """``(Rule, value)`` items the parameters must satisfy (default: all finite).
+
+        The solvers check them concretely (``ValueError``) and traced
+        (``Status.INVALID_INPUT``); override to add ranges.
+        """
+        return finite_leaves("parameters", self)
+
+
+class Constant(AbstractAero):
+    """Constant coefficients ``C_L = lift``, ``C_D = drag``."""
+
+    lift: Float[Array, ""] = eqx.field(converter=as_float)
+    drag: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def __call__(self, condition):
+        z = jnp.zeros_like(condition.speed)
+        return self.lift + z, self.drag + z
+
+    def reference_drag(self):
+        return self.drag
+
+
+class Polynomial(AbstractAero):
+    """The paper's programs: polynomials in density and speed offsets from entry.
+
+    With ``x = (rho - rho_e) / density_scale`` and ``y = (v - v_e) / speed_scale``,
+
+        C_L = sum_ij lift[i, j] * x**i * y**j,   C_D = sum_ij drag[i, j] * x**i * y**j.
+
+    ``lift`` (and ``drag``) may be given as 1-D arrays, meaning a polynomial in x alone.
+    The paper's Table 3 program is ``lift = [0.1, 1.29653e-3, -8.4049e-7]`` with
+    ``density_scale = 1 / R`` (see :func:`jaxentry.paper.case`); its Table 4 program adds
+    ``(v - v_e) + (v - v_e)**2`` with ``speed_scale`` the circular speed.
+
+    Arguments:
+        lift: coefficients of C_L, shape (m,) or (m, n).
+        drag: coefficients of C_D, same convention; ``None`` means C_D = 0 (use it under
+            :class:`ParabolicPolar`).
+        density_scale: divides rho - rho_e [mass/length^3].
+        speed_scale: divides v - v_e [length/time].
+    """
+
+    lift: Float[Array, "m n"]
+    drag: Float[Array, "p q"]
+    density_scale: Float[Array, ""] = eqx.field(converter=as_float)
+    speed_scale: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def __init__(
+        self,
+        lift: Float[ArrayLike, "..."],
+        drag: Float[ArrayLike, "..."] | None = None,
+        density_scale: Float[ArrayLike, ""] = 1.0,
+        speed_scale: Float[ArrayLike, ""] = 1.0,
+    ):
+        self.lift = _as_2d("lift", lift)
+        self.drag = _as_2d("drag", jnp.zeros((1,)) if drag is None else drag)
+        self.density_scale = density_scale
+        self.speed_scale = speed_scale
+
+    def __call__(self, condition):
+        x = (condition.density - condition.entry_density) / self.density_scale
+        y = (condition.speed - condition.entry_speed) / self.speed_scale
+        return _poly2(self.lift, x, y), _poly2(self.drag, x, y)
+
+
+def _as_2d(name: str, c) -> Array:
+    c = as_float(c)
+    if c.ndim == 1:
+        c = c[:, None]
+    if c.ndim != 2 or c.size == 0:
+        raise ValueError(f"{name} coefficients must be a non-empty 1-D or 2-D array; got {c.shape}")
+    return c
+
+
+def _poly2(c: Array, x: Array, y: Array) -> Array:
+    """sum_ij c[i, j] x^i y^j by nested Horner."""
+    out = jnp.zeros_like(x)
+    for i in range(c.shape[0] - 1, -1, -1):
+        row = jnp.zeros_like(y)
+        for j in range(c.shape[1] - 1, -1, -1):
+            row = row * y + c[i, j]
+        out = out * x + row
+    return out
+
+
+class ParabolicPolar(AbstractAero):
+    """Parabolic drag polar on top of a lift model: ``C_D = cd0 + k * C_L**2``.
+
+    Arguments:
+        lift_model: any aero model; only its C_L is used.
+        cd0: zero-lift drag coefficient.
+        k: induced-drag factor.
+    """
+
+    lift_model: AbstractAero
+    cd0: Float[Array, ""] = eqx.field(converter=as_float)
+    k: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def __call__(self, condition):
+        cl, _ = self.lift_model(condition)
+        return cl, self.cd0 + self.k * cl**2
+
+    def reference_drag(self):
+        return self.cd0
+
+
+class Tabulated(AbstractAero):
+    """Coefficients tabulated against speed, interpolated by a monotone-free cubic Hermite
+    (Catmull-Rom) spline, which is C1 so that gradients are continuous.
+
+    Outside the table the end values are held.
+
+    Arguments:
+        speeds: strictly increasing speeds [length/time], at least 2.
+        lift: C_L at those speeds.
+        drag: C_D at those speeds.
+    """
+
+    speeds: Float[Array, " n"]
+    lift: Float[Array, " n"]
+    drag: Float[Array, " n"]
+
+    def __init__(self, speeds, lift, drag):
+        self.speeds = as_float(speeds)
+        self.lift = as_float(lift)
+        self.drag = as_float(drag)
+        n = self.speeds.shape
+        if self.speeds.ndim != 1 or self.lift.shape != n or self.drag.shape != n or n[0] < 2:
+            raise ValueError(
+                "speeds, lift and drag must be 1-D arrays of one length >= 2; got "
+                f"{self.speeds.shape}, {self.lift.shape}, {self.drag.shape}"
+            )
+
+    def __call__(self, condition):
+        v = jnp.clip(condition.speed, self.speeds[0], self.speeds[-1])
+        return _hermite(self.speeds, self.lift, v), _hermite(self.speeds, self.drag, v)
+
+    def reference_drag(self):
+        return jnp.mean(self.drag)
+
+
+def _hermite(x, y, t):
+    n = x.shape[0]
+    slopes = jnp.gradient(y, x) if n > 2 else jnp.full_like(y, (y[1] - y[0]) / (x[1] - x[0]))
+    i = jnp.clip(jnp.searchsorted(x, t, side="right") - 1, 0, n - 2)
+    h = x[i + 1] - x[i]
+    u = (t - x[i]) / h
+    h00 = 2 * u**3 - 3 * u**2 + 1
+    h10 = u**3 - 2 * u**2 + u
+    h01 = -2 * u**3 + 3 * u**2
+    h11 = u**3 - u**2
+    return h00 * y[i] + h10 * h * slopes[i] + h01 * y[i + 1] + h11 * h * slopes[i + 1]
+
+
+class FromCallable(AbstractAero):
+    """Any user function ``fn(condition, params) -> (C_L, C_D)``.
+
+    ``params`` is a pytree of arrays (the leaves that ``jax.grad`` and ``jax.vmap`` see);
+    ``fn`` itself is held static, so define it once at module level.
+    """
+
+    fn: Callable[[FlightCondition, Any], tuple[Array, Array]] = eqx.field(static=True)
+    params: PyTree[Array] = None
+
+    def __call__(self, condition):
+        cl, cd = self.fn(condition, self.params)
+        return jnp.asarray(cl) + 0 * condition.speed, jnp.asarray(cd) + 0 * condition.speed

@@ -1,0 +1,68 @@
+"""Planet presets, each with its source.
+
+Every preset is a :class:`jaxentry.Planet` in the units stated; use ``eqx.tree_at`` to
+change any field (for example a different atmosphere).
+"""
+
+from __future__ import annotations
+
+from ._atmosphere import Exponential
+from ._planet import Planet
+
+__all__ = ["EARTH_1963", "EARTH", "MARS", "VENUS", "TITAN", "SUTTON_GRAVES_FT_SLUG_PER_SI"]
+
+#: Factor taking a Sutton-Graves constant from SI (W/m^2 with kg/m^3, m, m/s) to
+#: ft-slug-s (ft.lbf/(s ft^2) with slug/ft^3, ft, ft/s).
+SUTTON_GRAVES_FT_SLUG_PER_SI = 1.3894813299329092e-05 / 1.7415e-4
+
+#: The paper's Earth, ft-slug-s units: R = 2.0902e7 ft, rho0 = 2.377e-3 slug/ft^3,
+#: 1/beta = 24,000 ft (all printed in the paper), mu = g0 R^2 with g0 = 32.174 ft/s^2
+#: (not printed; docs/paper-conventions.md shows it reproduces Table 1 to every digit).
+EARTH_1963 = Planet(
+    radius=2.0902e7,
+    mu=32.174 * 2.0902e7**2,
+    atmosphere=Exponential(rho0=2.377e-3, scale_height=24_000.0),
+    standard_gravity=32.174,
+    sutton_graves=1.7415e-4 * SUTTON_GRAVES_FT_SLUG_PER_SI,
+)
+
+#: Earth in SI: mean radius 6371 km, GM = 3.986004e14 m^3/s^2 (WGS-84 value rounded),
+#: exponential atmosphere 1.225 kg/m^3 (US Standard Atmosphere 1976 sea level) with a
+#: 7200 m scale height; Sutton-Graves k = 1.7415e-4 kg^0.5/m (Sutton & Graves 1971).
+EARTH = Planet(
+    radius=6.371e6,
+    mu=3.986004e14,
+    atmosphere=Exponential(rho0=1.225, scale_height=7200.0),
+)
+
+#: Mars in SI: volumetric mean radius 3389.5 km, GM = 4.282837e13 m^3/s^2, surface
+#: density 0.020 kg/m^3 and scale height 11.1 km (NASA GSFC Mars Fact Sheet);
+#: Sutton-Graves k = 1.9027e-4 kg^0.5/m for CO2-N2 (Sutton & Graves 1971).
+MARS = Planet(
+    radius=3.3895e6,
+    mu=4.282837e13,
+    atmosphere=Exponential(rho0=0.020, scale_height=11_100.0),
+    sutton_graves=1.9027e-4,
+)
+
+#: Venus in SI: mean radius 6051.8 km, GM = 3.24859e14 m^3/s^2, surface density
+#: 65 kg/m^3 and scale height 15.9 km (NASA GSFC Venus Fact Sheet); Sutton-Graves
+#: k = 1.8960e-4 kg^0.5/m for CO2-N2 (Sutton & Graves 1971). A single exponential is a
+#: rough fit at entry altitudes: use :class:`~jaxentry.atmosphere.Tabulated` for design.
+VENUS = Planet(
+    radius=6.0518e6,
+    mu=3.24859e14,
+    atmosphere=Exponential(rho0=65.0, scale_height=15_900.0),
+    sutton_graves=1.8960e-4,
+)
+
+#: Titan in SI: mean radius 2574.7 km, GM = 8.978e12 m^3/s^2 (NASA GSFC Saturnian
+#: Satellite Fact Sheet), surface density 5.43 kg/m^3 (Huygens HASI, Fulchignoni et al.
+#: 2005) with a 21 km scale height near the surface; Sutton-Graves k = 1.7407e-4
+#: kg^0.5/m for N2-CH4 (as used by AMAT). The single exponential is crude above ~100 km.
+TITAN = Planet(
+    radius=2.5747e6,
+    mu=8.978e12,
+    atmosphere=Exponential(rho0=5.43, scale_height=21_000.0),
+    sutton_graves=1.7407e-4,
+)

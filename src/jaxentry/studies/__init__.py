@@ -1,0 +1,4 @@
+"""Studies layer: sweeps, corridors, fits, optimisation, sensitivities, Monte Carlo.
+
+Imports the solvers and the layers below.
+"""
