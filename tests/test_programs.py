@@ -115,6 +115,28 @@ def test_default_parameters_select_the_program():
     assert list(np.asarray(new.terms[1].coefficients)) == [3.0, 4.0]
     with pytest.raises(ValueError, match="no default parameters"):
         P.default_parameters(object())
+    with pytest.raises(ValueError, match="no default parameters for Tabulated"):
+        P.default_parameters(je.aero.Tabulated([5e3, 8e3], [0.3, 0.3], [1.0, 1.1]))
+
+
+class _Flap(je.aero.AbstractAero):
+    """A user's model: C_L = k, C_D = 1; it declares its own program."""
+
+    k: jax.Array
+
+    def __call__(self, condition):
+        return self.k + 0 * condition.speed, 1.0 + 0 * condition.speed
+
+    def program_parameters(self):
+        return self.k
+
+
+def test_a_new_model_declares_its_program_by_a_method():
+    m = _Flap(jnp.asarray(0.3))
+    assert P.default_parameters(m) is m.k
+    assert P.default_parameters(je.LiftSign(m, -1.0)) is m.k  # wrappers pass it through
+    moved = eqx.tree_at(P.default_parameters, m, jnp.asarray(0.5))
+    assert float(moved.k) == 0.5
 
 
 def test_constant_program_reproduces_table2_case():
@@ -130,6 +152,7 @@ def test_constant_program_reproduces_table2_case():
     np.testing.assert_allclose(np.asarray(b.speed), tab.exact_speed, atol=5.0)
 
 
+@pytest.mark.slow
 def test_time_program_gradient_matches_finite_differences():
     """A time-dependent bounded lift program: d(final speed)/d(knot values) vs central FD."""
     planet, _, entry, _ = je.paper.case(2)

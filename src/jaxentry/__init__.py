@@ -16,24 +16,34 @@ from . import (
     planets,
     programs,
 )
-from .core._status import Status, status_message
+from .core._status import (
+    CorridorStatus,
+    Outcome,
+    Status,
+    corridor_status_message,
+    outcome_message,
+    status_message,
+)
+from .core._validate import Rule
 from .equations._problem import EntryProblem
+from .models._aero import LiftSign
 from .models._planet import Planet
 from .models._state import EntryState
 from .models._vehicle import Vehicle
 from .solvers._exact import solve_exact
+from .solvers._limits import Limits
 from .solvers._metrics import (
     Metrics,
     MetricsOptions,
-    Outcome,
     heat_rate,
     keplerian_apsides,
     load_factor,
     metrics,
 )
+from .solvers._options import SolverOptions
 from .solvers._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
 from .solvers._trajectory import SeriesDiagnostics, Trajectory
-from .studies._corridor import Corridor, CorridorStatus, LiftSign, corridor
+from .studies._corridor import Corridor, CorridorLimit, corridor
 from .studies._fit import FitResult, FitTarget, fit_lift_program
 from .studies._optimise import (
     Constraint,
@@ -110,7 +120,13 @@ __all__ = [
     "PaperTerms",
     "sweep",
     "status_message",
+    "outcome_message",
+    "corridor_status_message",
+    "Limits",
+    "Rule",
+    "SolverOptions",
     "Corridor",
+    "CorridorLimit",
     "CorridorStatus",
     "LiftSign",
     "corridor",

@@ -1,4 +1,9 @@
-"""Per-trajectory status codes, with readable messages."""
+"""Every status vocabulary of jaxentry, with readable messages.
+
+* :class:`Status`: why a trajectory's solve ended (per trajectory, also inside ``jit``);
+* :class:`Outcome`: how a flight ended, for corridor work (``Metrics.outcome``);
+* :class:`CorridorStatus`: per corridor bound.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,16 @@ import enum
 
 import numpy as np
 
-__all__ = ["Status", "Outcome", "status_message", "outcome_message"]
+__all__ = [
+    "Status",
+    "Outcome",
+    "CorridorStatus",
+    "NORMAL_END",
+    "RUNNING",
+    "status_message",
+    "outcome_message",
+    "corridor_status_message",
+]
 
 
 class Status(enum.IntEnum):
@@ -44,6 +58,13 @@ _MESSAGES = {
 }
 
 
+#: Statuses that are a normal end of a ``metrics`` flight (every metric is defined).
+NORMAL_END = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED, Status.TIME_LIMIT)
+
+#: Not a Status: "this segment ended at a non-terminal event; the flight goes on".
+RUNNING = -1
+
+
 class Outcome(enum.IntEnum):
     """How a flight ended, for corridor work (:class:`~jaxentry.Metrics` ``outcome``).
 
@@ -77,17 +98,51 @@ _OUTCOME_MESSAGES = {
 }
 
 
-def outcome_message(outcome) -> str | list:
-    """Readable message(s) for an :class:`Outcome` code or an array of them."""
-    arr = np.asarray(outcome)
+class CorridorStatus(enum.IntEnum):
+    """Per-bound status of :func:`~jaxentry.corridor`.
+
+    Several sign changes in the bracket do not get a status of their own: the bound is
+    then still the one its definition asks for (see :mod:`jaxentry.studies._corridor`), so
+    it is ``FOUND``, and ``Corridor.overshoot_roots`` / ``undershoot_roots`` (or
+    ``Corridor.several_roots``) say how many the scan saw. Code that checks
+    ``status == FOUND`` keeps using a valid bound.
+    """
+
+    FOUND = 0
+    NO_SIGN_CHANGE = 1  # no sign change of the residual on the scan grid: no bound inside
+    FAILED = 2  # a solve at the bracket's ends did not end normally
+
+    @property
+    def message(self) -> str:
+        return _CORRIDOR_MESSAGES[self]
+
+
+_CORRIDOR_MESSAGES = {
+    CorridorStatus.FOUND: "found: the bound its definition asks for, within tol_deg",
+    CorridorStatus.NO_SIGN_CHANGE: "no sign change of the residual on the scan grid: no "
+    "bound inside the bracket (widen bracket_deg or raise scan_points)",
+    CorridorStatus.FAILED: "a solve at an end of the bracket did not end normally",
+}
+
+
+def _messages(enum_type: type[enum.IntEnum], codes) -> str | list:
+    """Readable message(s) for a code of ``enum_type`` or an array of them (nested lists)."""
+    arr = np.asarray(codes)
     if arr.ndim == 0:
-        return Outcome(int(arr)).message
-    return [outcome_message(a) for a in arr]
+        return enum_type(int(arr)).message
+    return [_messages(enum_type, a) for a in arr]
 
 
 def status_message(status) -> str | list:
     """Readable message(s) for a status code or an array of them (nested lists for batches)."""
-    arr = np.asarray(status)
-    if arr.ndim == 0:
-        return Status(int(arr)).message
-    return [status_message(a) for a in arr]
+    return _messages(Status, status)
+
+
+def outcome_message(outcome) -> str | list:
+    """Readable message(s) for an :class:`Outcome` code or an array of them."""
+    return _messages(Outcome, outcome)
+
+
+def corridor_status_message(status) -> str | list:
+    """Readable message(s) for a :class:`CorridorStatus` code or an array of them."""
+    return _messages(CorridorStatus, status)

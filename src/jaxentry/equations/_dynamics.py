@@ -21,6 +21,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._formulas import heating_integrand
 from ._problem import EntryProblem
 
 __all__ = ["time_vector_field", "log_density_vector_field", "EQUATIONS"]
@@ -46,7 +47,7 @@ def time_vector_field(
     dv = -0.5 * cd * rho * v**2 - sg / one_r**2
     dgamma = (0.5 * cl * rho * v**2 - cg / one_r**2 + v**2 * cg / one_r) / v
     dphi = v * cg / one_r
-    dw = jnp.sqrt(rho) * v**3
+    dw = heating_integrand(rho, v)
     return jnp.stack([dr, dv, dgamma, dphi, dw])
 
 

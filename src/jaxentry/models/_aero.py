@@ -29,6 +29,7 @@ __all__ = [
     "ParabolicPolar",
     "Tabulated",
     "FromCallable",
+    "LiftSign",
 ]
 
 
@@ -67,6 +68,17 @@ class AbstractAero(eqx.Module):
     def __call__(self, condition: FlightCondition) -> tuple[Float[Array, ""], Float[Array, ""]]:
         """Lift and drag coefficients (dimensionless) at ``condition``."""
 
+    def program_parameters(self) -> PyTree[Array]:
+        """The leaves a fit or optimisation changes by default (``where`` for
+        :func:`equinox.tree_at`: a node or a tuple of nodes of this model).
+
+        Override in a model that has a natural program; the default raises.
+        """
+        raise ValueError(
+            f"no default parameters for {type(self).__name__}; pass parameters=<function "
+            "selecting the leaves to fit>"
+        )
+
     def reference_drag(self) -> Float[Array, ""] | None:
         """A representative C_D (for ballistic-coefficient conversions), if the model has one."""
         return None
@@ -85,6 +97,9 @@ class Constant(AbstractAero):
 
     lift: Float[Array, ""] = eqx.field(converter=as_float)
     drag: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def program_parameters(self):
+        return self.lift
 
     def __call__(self, condition):
         z = jnp.zeros_like(condition.speed)
@@ -131,6 +146,9 @@ class Polynomial(AbstractAero):
         self.density_scale = density_scale
         self.speed_scale = speed_scale
 
+    def program_parameters(self):
+        return self.lift
+
     def __call__(self, condition):
         x = (condition.density - condition.entry_density) / self.density_scale
         y = (condition.speed - condition.entry_speed) / self.speed_scale
@@ -169,6 +187,9 @@ class ParabolicPolar(AbstractAero):
     lift_model: AbstractAero
     cd0: Float[Array, ""] = eqx.field(converter=as_float)
     k: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def program_parameters(self):
+        return self.lift_model.program_parameters()
 
     def __call__(self, condition):
         cl, _ = self.lift_model(condition)
@@ -236,6 +257,29 @@ class FromCallable(AbstractAero):
     fn: Callable[[FlightCondition, Any], tuple[Array, Array]] = eqx.field(static=True)
     params: PyTree[Array] = None
 
+    def program_parameters(self):
+        return self.params
+
     def __call__(self, condition):
         cl, cd = self.fn(condition, self.params)
         return jnp.asarray(cl) + 0 * condition.speed, jnp.asarray(cd) + 0 * condition.speed
+
+
+class LiftSign(AbstractAero):
+    """An aero model flown with its lift turned up (``sign = +1``) or down (``-1``).
+
+    Full lift down is a 180 deg bank angle of a vehicle that can modulate its lift.
+    """
+
+    aero: AbstractAero
+    sign: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def program_parameters(self):
+        return self.aero.program_parameters()
+
+    def __call__(self, condition):
+        cl, cd = self.aero(condition)
+        return self.sign * cl, cd
+
+    def reference_drag(self):
+        return self.aero.reference_drag()

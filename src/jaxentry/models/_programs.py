@@ -39,11 +39,7 @@ from jaxtyping import Array, ArrayLike, Float, PyTree
 from ..core._validate import as_float, concrete_array
 from ._aero import (
     AbstractAero,
-    Constant,
     FlightCondition,
-    FromCallable,
-    ParabolicPolar,
-    Polynomial,
     _hermite,
 )
 
@@ -124,11 +120,25 @@ class AbstractSchedule(eqx.Module):
     def __call__(self, condition: FlightCondition) -> Float[Array, ""]:
         """The schedule's value at ``condition``."""
 
+    def program_parameters(self) -> PyTree[Array]:
+        """The leaves a fit or optimisation changes by default (``where`` for
+        :func:`equinox.tree_at`: a node or a tuple of nodes of this model).
+
+        Override in a model that has a natural program; the default raises.
+        """
+        raise ValueError(
+            f"no default parameters for {type(self).__name__}; pass parameters=<function "
+            "selecting the leaves to fit>"
+        )
+
 
 class ConstantSchedule(AbstractSchedule):
     """A constant ``value``."""
 
     value: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def program_parameters(self):
+        return self.value
 
     def __call__(self, condition):
         return self.value + jnp.zeros_like(condition.speed)
@@ -154,6 +164,9 @@ class PolynomialSchedule(AbstractSchedule):
             raise ValueError(
                 f"coefficients must be a non-empty 1-D array; got {self.coefficients.shape}"
             )
+
+    def program_parameters(self):
+        return self.coefficients
 
     def __call__(self, condition):
         x = (flight_variable(condition, self.variable) - self.offset) / self.scale
@@ -193,6 +206,9 @@ class PiecewiseLinear(AbstractSchedule):
     def __check_init__(self):
         _check_knots(self.knots, self.values, 2)
 
+    def program_parameters(self):
+        return self.values
+
     def __call__(self, condition):
         x = flight_variable(condition, self.variable)
         return jnp.interp(x, self.knots, self.values)
@@ -214,6 +230,9 @@ class Spline(AbstractSchedule):
     def __check_init__(self):
         _check_knots(self.knots, self.values, 2)
 
+    def program_parameters(self):
+        return self.values
+
     def __call__(self, condition):
         x = jnp.clip(flight_variable(condition, self.variable), self.knots[0], self.knots[-1])
         return _hermite(self.knots, self.values, x)
@@ -228,6 +247,13 @@ class Sum(AbstractSchedule):
         if not terms:
             raise ValueError("Sum needs at least one schedule")
         self.terms = tuple(terms)
+
+    def program_parameters(self):
+        out = []
+        for t in self.terms:
+            p = t.program_parameters()
+            out.extend(p if isinstance(p, tuple) else (p,))
+        return tuple(out)
 
     def __call__(self, condition):
         return sum(t(condition) for t in self.terms)
@@ -262,6 +288,9 @@ class Bounded(AbstractSchedule):
         if lo is not None and hi is not None and not lo < hi:
             raise ValueError(f"lower must be < upper; got {lo} and {hi}")
 
+    def program_parameters(self):
+        return self.raw.program_parameters()
+
     def __call__(self, condition):
         return self.lower + (self.upper - self.lower) * jax.nn.sigmoid(self.raw(condition))
 
@@ -285,6 +314,9 @@ class Positive(AbstractSchedule):
     raw: AbstractSchedule
     lower: Float[Array, ""] = eqx.field(converter=as_float, default=0.0)
 
+    def program_parameters(self):
+        return self.raw.program_parameters()
+
     def __call__(self, condition):
         return self.lower + jax.nn.softplus(self.raw(condition))
 
@@ -303,6 +335,9 @@ class LiftProgram(AbstractAero):
 
     schedule: AbstractSchedule
     drag: Float[Array, ""] = eqx.field(converter=as_float, default=0.0)
+
+    def program_parameters(self):
+        return self.schedule.program_parameters()
 
     def __call__(self, condition):
         cl = self.schedule(condition)
@@ -323,6 +358,9 @@ class BankModulated(AbstractAero):
     bank: AbstractSchedule
     lift_max: Float[Array, ""] = eqx.field(converter=as_float)
     drag: Float[Array, ""] = eqx.field(converter=as_float)
+
+    def program_parameters(self):
+        return self.bank.program_parameters()
 
     def __call__(self, condition):
         sigma = self.bank(condition)
@@ -358,6 +396,9 @@ class AngleOfAttack(AbstractAero):
     coefficients: Callable[[Array, Any], tuple[Array, Array]] = eqx.field(static=True)
     params: PyTree[Array] = None
 
+    def program_parameters(self):
+        return self.angle.program_parameters()
+
     def __call__(self, condition):
         u = self.angle(condition)
         cl, cd = self.coefficients(u, self.params)
@@ -371,40 +412,15 @@ def default_parameters(model: AbstractAero | AbstractSchedule) -> PyTree[Array]:
     """The leaves of ``model`` that a fit or optimisation changes by default.
 
     Usable as ``where`` in :func:`equinox.tree_at`: returns a node or a tuple of nodes of
-    ``model``. Polynomial lift coefficients (not drag, scales), knot values (not knots),
-    schedule coefficients, constant C_L, bank and angle schedules; a polar passes through to
-    its lift model. Raises ``ValueError`` for models it does not know (pass ``parameters=``).
+    ``model``; it is the model's own :meth:`~jaxentry.aero.AbstractAero.program_parameters`.
+    Polynomial lift coefficients (not drag, scales), knot values (not knots), schedule
+    coefficients, constant C_L, bank and angle schedules; a polar passes through to its lift
+    model. Raises ``ValueError`` for models without one (pass ``parameters=``).
     """
-    m = model
-    if isinstance(m, ParabolicPolar):
-        return default_parameters(m.lift_model)
-    if isinstance(m, Polynomial):
-        return m.lift
-    if isinstance(m, Constant):
-        return m.lift
-    if isinstance(m, LiftProgram):
-        return default_parameters(m.schedule)
-    if isinstance(m, BankModulated):
-        return default_parameters(m.bank)
-    if isinstance(m, AngleOfAttack):
-        return default_parameters(m.angle)
-    if isinstance(m, FromCallable):
-        return m.params
-    if isinstance(m, ConstantSchedule):
-        return m.value
-    if isinstance(m, PolynomialSchedule):
-        return m.coefficients
-    if isinstance(m, PiecewiseLinear | Spline):
-        return m.values
-    if isinstance(m, Bounded | Positive):
-        return default_parameters(m.raw)
-    if isinstance(m, Sum):
-        out = []
-        for t in m.terms:
-            p = default_parameters(t)
-            out.extend(p if isinstance(p, tuple) else (p,))
-        return tuple(out)
-    raise ValueError(
-        f"no default parameters for {type(m).__name__}; pass parameters=<function selecting "
-        "the leaves to fit>"
-    )
+    method = getattr(model, "program_parameters", None)
+    if method is None:
+        raise ValueError(
+            f"no default parameters for {type(model).__name__}; pass parameters=<function "
+            "selecting the leaves to fit>"
+        )
+    return method()

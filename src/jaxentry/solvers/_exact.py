@@ -16,55 +16,22 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..core._status import Status
+from ..core._status import RUNNING, Status
 from ..core._validate import as_float, check_altitudes, concrete_array
-from ..core._validity import (
-    check,
-    check_below,
-    entry_items,
-    limit_items,
-    planet_items,
-    vehicle_items,
-)
-from ..equations._dynamics import check_equations
+from ..core._validity import check, entry_items, planet_items, vehicle_items
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ._rootfind import event_root_finder
-from ._segments import (
-    RUNNING,
-    cond_floor,
-    cond_speed,
-    default_max_time,
-    default_min_speed,
-    end_status,
-    initial_state,
-    input_ok,
-    integrate,
-    root_tolerance,
-    sanitise,
-)
+from ._events import EXIT, FLOOR, MIN_SPEED, EventSpec, EventTable
+from ._limits import Limits, ResolvedLimits, resolve_limits
+from ._options import DEFAULT_ADJOINT, SolverOptions, resolve_options
+from ._segments import initial_state, input_ok, integrate, root_tolerance, sanitise
 from ._trajectory import Trajectory
 
-__all__ = ["solve_exact", "ExactOptions"]
+__all__ = ["solve_exact", "EVENTS", "DEFAULT_ADJOINT"]
 
 _RUNNING = RUNNING
-#: Reverse-mode default: a fixed number of checkpoints per event segment.
-DEFAULT_ADJOINT = diffrax.RecursiveCheckpointAdjoint(checkpoints=16)
-
-
-class ExactOptions(eqx.Module):
-    """Static solver options (hashable; changing them recompiles)."""
-
-    solver: diffrax.AbstractSolver = eqx.field(static=True)
-    rtol: float = eqx.field(static=True)
-    atol: float = eqx.field(static=True)
-    max_steps: int = eqx.field(static=True)
-    adjoint: diffrax.AbstractAdjoint = eqx.field(static=True)
-    equations: str = eqx.field(static=True)
-    dtmax: float | None = eqx.field(static=True)
-    n_dense: int | None = eqx.field(static=True)
 
 
 def solve_exact(
@@ -75,45 +42,48 @@ def solve_exact(
     altitudes: Float[ArrayLike, " n"] | None = None,
     times: Float[ArrayLike, " m"] | None = None,
     dense: int | None = None,
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
     skip_altitude: Float[ArrayLike, ""] | None = None,
     min_speed: Float[ArrayLike, ""] | None = None,
     max_time: Float[ArrayLike, ""] | None = None,
-    equations: str = "full",
+    equations: str | None = None,
     solver: diffrax.AbstractSolver | None = None,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
-    max_steps: int = 16384,
+    rtol: float | None = None,
+    atol: float | None = None,
+    max_steps: int | None = None,
     dtmax: float | None = None,
     adjoint: diffrax.AbstractAdjoint | None = None,
+    **option_kwargs,
 ) -> Trajectory:
     """Integrate the full planar entry equations (2a), (2b), (3) from ``entry``.
 
     Arguments:
         planet, vehicle, entry: the problem, in the user's consistent units.
         altitudes: output altitudes [length], strictly descending, at most the entry
-            altitude and above ``floor_altitude``. Each output is the state at the
+            altitude and above the floor altitude. Each output is the state at the
             altitude's first crossing, found exactly (root-found event). The solve stops
             at the lowest one.
         times: output times since entry [time], strictly increasing, >= 0.
         dense: if given, also return this many points evenly spaced in time from entry to
             the end of the solve (for plots). Points are ordered: altitudes, times, dense.
-        floor_altitude: terminate at this altitude [length] (default: the ground).
-        skip_altitude: terminate when climbing through this altitude [length] (default:
-            the entry altitude): a skip-out.
-        min_speed: terminate below this speed [length/time] (default: 1e-3 of circular).
-        max_time: time limit [time] (default: 20 T, T = sqrt(R^3/mu)).
-        equations: ``"full"`` (with the 1 + r terms, as the paper's exact columns) or
-            ``"reduced"`` (r dropped against 1: the time form of (5a), (5b)).
-        solver: a diffrax solver (default ``diffrax.Tsit5()``).
-        rtol, atol: tolerances of the PID step-size controller (dimensionless states).
-        max_steps: step budget per altitude segment.
-        dtmax: largest step (dimensionless time); bound it where trajectories graze,
-            since events are checked at step ends.
-        adjoint: ``diffrax.RecursiveCheckpointAdjoint(checkpoints=16)`` (default; reverse
-            mode; 16 checkpoints per segment measured 1.2-2x cheaper than diffrax's
-            unbounded default for these short segments) or
-            ``diffrax.ForwardMode()`` (for ``jax.jacfwd`` / ``jax.jvp``).
+        limits: a :class:`~jaxentry.Limits`: the floor altitude (default the ground), the
+            exit (skip-out) altitude (default the entry altitude), the minimum speed
+            (default 1e-3 of circular) and the time limit (default 20 T,
+            T = sqrt(R^3/mu)). Or give them as the keywords ``floor_altitude``,
+            ``skip_altitude`` (the exit altitude), ``min_speed``, ``max_time``.
+        options: a :class:`~jaxentry.SolverOptions` (solver, step-size controller,
+            adjoint, event root finder, tolerances, step budget per altitude segment,
+            equations). Or give its fields as the keywords ``equations`` (``"full"``, with
+            the 1 + r terms as the paper's exact columns, or ``"reduced"``), ``solver``
+            (default ``diffrax.Tsit5()``), ``rtol`` (1e-10), ``atol`` (1e-12),
+            ``max_steps`` (16384), ``dtmax``, ``adjoint`` (default
+            ``diffrax.RecursiveCheckpointAdjoint(checkpoints=16)``, reverse mode; 16
+            checkpoints per segment measured 1.2-2x cheaper than diffrax's unbounded
+            default for these short segments; ``diffrax.ForwardMode()`` for
+            ``jax.jacfwd`` / ``jax.jvp``); any other field (``stepsize_controller``,
+            ``root_finder``, ``dt0``) as a keyword too.
 
     Returns:
         A :class:`~jaxentry.Trajectory` in the user's units. Outputs that were not
@@ -123,42 +93,34 @@ def solve_exact(
         ValueError: for bad concrete input, naming the argument and its allowed range.
         Traced (batched) bad input gives ``Status.INVALID_INPUT`` instead.
     """
-    check_equations(equations)
+    opts = resolve_options(
+        options,
+        dict(equations=equations, solver=solver, rtol=rtol, atol=atol, max_steps=max_steps,
+             dtmax=dtmax, adjoint=adjoint, **option_kwargs),
+        "solve_exact",
+    )  # fmt: skip
+    lim = resolve_limits(
+        limits,
+        dict(floor_altitude=floor_altitude, exit_altitude=skip_altitude, min_speed=min_speed,
+             max_time=max_time),
+        "solve_exact",
+    )  # fmt: skip
     if altitudes is None and times is None and dense is None:
         raise ValueError("give at least one of altitudes, times or dense")
-    limits = dict(skip_altitude=skip_altitude, min_speed=min_speed, max_time=max_time)
-    _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude, limits)
+    resolved = _check_inputs(planet, vehicle, entry, altitudes, times, lim)
     if dense is not None and (not isinstance(dense, int) or dense < 2):
         raise ValueError(f"dense must be an int >= 2; got {dense!r}")
-    opts = ExactOptions(
-        solver=diffrax.Tsit5() if solver is None else solver,
-        rtol=float(rtol),
-        atol=float(atol),
-        max_steps=int(max_steps),
-        adjoint=DEFAULT_ADJOINT if adjoint is None else adjoint,
-        equations=equations,
-        dtmax=None if dtmax is None else float(dtmax),
-        n_dense=dense,
-    )
     problem = EntryProblem(planet, vehicle, entry)
     alts = None if altitudes is None else as_float(altitudes)
     ts = None if times is None else as_float(times)
-    skip = entry.altitude if skip_altitude is None else as_float(skip_altitude)
-    vmin = default_min_speed(planet) if min_speed is None else as_float(min_speed)
-    tmax = default_max_time(planet) if max_time is None else as_float(max_time)
-    return _solve(problem, alts, ts, as_float(floor_altitude), skip, vmin, tmax, opts)
+    return _solve(problem, alts, ts, resolved, opts, dense)
 
 
-def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude, limits):
-    check(
-        entry_items(entry)
-        + vehicle_items(vehicle)
-        + planet_items(planet)
-        + limit_items(floor=floor_altitude, **limits)
-    )
-    check_below("floor_altitude", floor_altitude, "entry.altitude", entry.altitude)
+def _check_inputs(planet, vehicle, entry, altitudes, times, limits: Limits) -> ResolvedLimits:
+    check(entry_items(entry) + vehicle_items(vehicle) + planet_items(planet))
+    resolved = limits.check(planet, entry)
     if altitudes is not None:
-        check_altitudes(altitudes, entry.altitude, floor_altitude)
+        check_altitudes(altitudes, entry.altitude, resolved.floor_altitude)
     if times is not None:
         t = concrete_array(times)
         if t is not None:
@@ -168,13 +130,14 @@ def _check_inputs(planet, vehicle, entry, altitudes, times, floor_altitude, limi
                 raise ValueError("times must be finite and >= 0")
             if t.size > 1 and not np.all(np.diff(t) > 0):
                 raise ValueError("times must be strictly increasing")
+    return resolved
 
 
 class _EventArgs(eqx.Module):
     problem: EntryProblem
     r_target: Array
     r_floor: Array
-    r_skip: Array
+    r_exit: Array
     v_min: Array
 
 
@@ -182,44 +145,34 @@ def _cond_target(t, y, args, **kwargs):
     return y[0] - args.r_target
 
 
-def _cond_skip(t, y, args, **kwargs):
-    return y[0] - args.r_skip
+#: The events of ``solve_exact``: the next output altitude (ends a segment), then the
+#: terminal ones shared with ``metrics``.
+EVENTS = EventTable([EventSpec("target", _cond_target, False, _RUNNING), FLOOR, EXIT, MIN_SPEED])
 
 
-def _event() -> diffrax.Event:
-    tol = root_tolerance()
-    return diffrax.Event(
-        [_cond_target, cond_floor, _cond_skip, cond_speed],
-        root_finder=event_root_finder(tol),
-        direction=[False, False, True, False],
-    )
-
-
-_EVENT_STATUS = (_RUNNING, Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)
-
-
-def _integrate(args: _EventArgs, t0, t1, y0, opts: ExactOptions, ts=None):
-    return integrate(_event(), args, t0, t1, y0, opts, ts)
+def _integrate(args: _EventArgs, t0, t1, y0, opts: SolverOptions, ts=None):
+    return integrate(EVENTS, root_tolerance(), args, t0, t1, y0, opts, ts)
 
 
 def _end_status(sol, y):
-    return end_status(sol, y, _EVENT_STATUS)
+    return EVENTS.end_status(sol, y)
 
 
 @eqx.filter_jit
-def _solve(problem, alts, ts, floor, skip, vmin, tmax, opts: ExactOptions) -> Trajectory:
-    limits = limit_items(floor=floor, skip_altitude=skip, min_speed=vmin, max_time=tmax)
-    ok = input_ok(problem, alts, ts, floor, limits)
+def _solve(
+    problem, alts, ts, limits: ResolvedLimits, opts: SolverOptions, n_dense: int | None
+) -> Trajectory:
+    ok = input_ok(problem, alts, ts, limits)
     problem = sanitise(problem, ok)
     nd = problem
     y0 = initial_state(problem)
-    t_max = jnp.where(ok, nd.t_of_time(tmax), 0.0)
+    t_max = jnp.where(ok, nd.t_of_time(limits.max_time), 0.0)
     args = _EventArgs(
         problem,
         jnp.asarray(-jnp.inf),
-        nd.r_of_altitude(floor),
-        nd.r_of_altitude(skip),
-        nd.v_of_speed(vmin),
+        nd.r_of_altitude(limits.floor_altitude),
+        nd.r_of_altitude(limits.exit_altitude),
+        nd.v_of_speed(limits.min_speed),
     )
     status0 = jnp.where(ok, _RUNNING, Status.INVALID_INPUT)
     pieces_y, pieces_t, pieces_ok = [], [], []
@@ -270,14 +223,14 @@ def _solve(problem, alts, ts, floor, skip, vmin, tmax, opts: ExactOptions) -> Tr
         if alts is None:
             t_end, y_end = t_fin, y_fin
 
-    if opts.n_dense is not None:
+    if n_dense is not None:
         if alts is None and ts is None:
             # run to the end (an event or the time limit) to learn where to stop
             sol, _, _, t_end, y_end = _integrate(args, 0.0, t_max, y0, opts)
             st = _end_status(sol, y_end)
             status = jnp.where(status == _RUNNING, st, status)
         t_end_safe = jnp.where(jnp.isfinite(t_end), t_end, 0.0)
-        td = jnp.linspace(0.0, 1.0, opts.n_dense) * t_end_safe
+        td = jnp.linspace(0.0, 1.0, n_dense) * t_end_safe
         _, _, ys_d, _, _ = _integrate(args, 0.0, t_end_safe, y0, opts, ts=td)
         rk = ok & jnp.all(jnp.isfinite(ys_d), axis=-1)
         pieces_y.append(jnp.where(rk[:, None], ys_d, jnp.nan))

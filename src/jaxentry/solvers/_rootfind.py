@@ -26,12 +26,13 @@ from collections.abc import Callable
 from typing import ClassVar
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import optimistix as optx
 from jaxtyping import Array, Bool, PyTree, Scalar
 
-__all__ = ["Chandrupatla"]
+__all__ = ["Chandrupatla", "SummedEvents"]
 
 
 def _scalar(fn, y, args):
@@ -133,6 +134,51 @@ class Chandrupatla(optx.AbstractRootFinder):
     def postprocess(self, fn, y, aux, args, options, state: _State, tags, result):
         del fn, y, args, options, tags, result
         return self._best(state), aux, {}
+
+
+class SummedEvents(optx.AbstractRootFinder):
+    """Any scalar optimistix root finder, made to locate diffrax events.
+
+    diffrax hands an event's root finder a function returning one value per event (zero
+    for those that did not trigger); scalar root finders such as ``optx.Bisection`` need
+    one value. This adapter sums them (the root is then the triggered event's) and
+    delegates every call to ``root_finder``. ``SolverOptions`` wraps a user's root finder
+    in it, so any optimistix root finder can be passed.
+    """
+
+    root_finder: optx.AbstractRootFinder
+
+    @property
+    def rtol(self):
+        return self.root_finder.rtol
+
+    @property
+    def atol(self):
+        return self.root_finder.atol
+
+    @property
+    def norm(self):
+        return self.root_finder.norm
+
+    def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        f_scalar = jax.ShapeDtypeStruct((), jnp.result_type(y))
+        return self.root_finder.init(_summed(fn), y, args, options, f_scalar, aux_struct, tags)
+
+    def step(self, fn, y, args, options, state, tags):
+        return self.root_finder.step(_summed(fn), y, args, options, state, tags)
+
+    def terminate(self, fn, y, args, options, state, tags):
+        return self.root_finder.terminate(_summed(fn), y, args, options, state, tags)
+
+    def postprocess(self, fn, y, aux, args, options, state, tags, result):
+        return self.root_finder.postprocess(_summed(fn), y, aux, args, options, state, tags, result)
+
+
+def _summed(fn):
+    def scalar_fn(y, args):
+        return _scalar(fn, y, args)
+
+    return scalar_fn
 
 
 def event_root_finder(tolerance: float) -> Chandrupatla:

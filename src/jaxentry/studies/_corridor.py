@@ -74,8 +74,9 @@ where the bound sits on a jump of the residual, such as the capture boundary abo
 
 from __future__ import annotations
 
-import enum
+import dataclasses
 import math
+from collections.abc import Callable
 
 import equinox as eqx
 import jax
@@ -84,51 +85,69 @@ import jax.tree_util as jtu
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
+from ..core._status import CorridorStatus
 from ..core._validate import as_float, check_positive, check_range
 from ..equations._problem import EntryProblem
-from ..models._aero import AbstractAero
+from ..models._aero import LiftSign
 from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ..solvers._metrics import MetricsOptions, _metrics_core
+from ..solvers._flight import fly
+from ..solvers._limits import Limits, resolve_limits
+from ..solvers._metrics_result import Metrics
+from ..solvers._options import SolverOptions, resolve_options
 from ._sweep import batch_mask, split_batch
 
-__all__ = ["corridor", "Corridor", "CorridorStatus", "LiftSign", "LIMITS", "KINDS"]
+__all__ = ["corridor", "Corridor", "CorridorLimit", "CorridorStatus", "LIMITS", "KINDS"]
 
-LIMITS = ("load_factor", "heat_rate", "heat_load")
 KINDS = ("entry", "aerocapture")
 
 
-class CorridorStatus(enum.IntEnum):
-    """Per-bound status of :func:`corridor`.
+@dataclasses.dataclass(frozen=True)
+class CorridorLimit:
+    """A limit that bounds an entry corridor: a metric of the flight and its direction.
 
-    Several sign changes in the bracket do not get a status of their own: the bound is
-    then still the one its definition asks for (see :mod:`jaxentry.studies._corridor`), so it is
-    ``FOUND``, and ``Corridor.overshoot_roots`` / ``undershoot_roots`` (or
-    ``Corridor.several_roots``) say how many the scan saw. Code that checks
-    ``status == FOUND`` keeps using a valid bound.
+    Attributes:
+        name: for messages and tables.
+        metric: ``metric(m: Metrics) -> scalar``, the limited quantity of one flight (a
+            module-level function: it is static, part of the compiled kernel's key).
+        grows_steeper: True if the metric grows as the entry steepens (peak load, peak
+            heat rate): the bound is the sign change nearest the shallow end. False if it
+            grows as the entry shallows (heat load): nearest the steep end.
+        needs_nose_radius: the metric is a heating output (``vehicle.nose_radius``
+            required).
+        unit: of the limit value, for documentation (e.g. ``"g"``, ``"W/m^2 in SI"``).
     """
 
-    FOUND = 0
-    NO_SIGN_CHANGE = 1  # no sign change of the residual on the scan grid: no bound inside
-    FAILED = 2  # a solve at the bracket's ends did not end normally
+    name: str
+    metric: Callable[[Metrics], Array]
+    grows_steeper: bool = True
+    needs_nose_radius: bool = False
+    unit: str = ""
 
 
-class LiftSign(AbstractAero):
-    """An aero model flown with its lift turned up (``sign = +1``) or down (``-1``).
+def _peak_load(m: Metrics) -> Array:
+    return m.peak_load_factor
 
-    Full lift down is a 180 deg bank angle of a vehicle that can modulate its lift.
-    """
 
-    aero: AbstractAero
-    sign: Float[Array, ""] = eqx.field(converter=as_float)
+def _peak_heat_rate(m: Metrics) -> Array:
+    return m.peak_heat_rate
 
-    def __call__(self, condition):
-        cl, cd = self.aero(condition)
-        return self.sign * cl, cd
 
-    def reference_drag(self):
-        return self.aero.reference_drag()
+def _heat_load(m: Metrics) -> Array:
+    return m.heat_load
+
+
+#: The built-in limits, by name (``corridor(limit="load_factor")`` and the CLI's --limit).
+LIMIT_TABLE = {
+    c.name: c
+    for c in (
+        CorridorLimit("load_factor", _peak_load, True, False, "Earth g"),
+        CorridorLimit("heat_rate", _peak_heat_rate, True, True, "W/m^2 in SI"),
+        CorridorLimit("heat_load", _heat_load, False, True, "J/m^2 in SI"),
+    )
+}
+LIMITS = tuple(LIMIT_TABLE)
 
 
 class Corridor(eqx.Module):
@@ -191,8 +210,8 @@ class Corridor(eqx.Module):
 class _Spec(eqx.Module):
     """Static description of a bound problem (the bracket itself is an array leaf)."""
 
-    limit: str = eqx.field(static=True)
-    options: MetricsOptions = eqx.field(static=True)
+    limit: CorridorLimit = eqx.field(static=True)
+    options: SolverOptions = eqx.field(static=True)
     scan_points: int = eqx.field(static=True)
     n_iter: int = eqx.field(static=True)  # halvings of a grid cell
 
@@ -208,7 +227,7 @@ class _Bound(eqx.Module):
     use_margin: Array  # bool: the capture margin (overshoot, aerocapture) or a limit metric
     aerocapture: Array  # bool: the margin is measured from the target apoapsis
     lift_sign: Array  # +1 lift up, -1 lift down
-    floor: Array
+    limits: Limits  # floor, minimum speed, time limit (the exit and interface: the entry)
     from_steep: Array  # bool: the bound is the sign change nearest the steep end
     lo: Array  # the bracket [rad]: steep end
     hi: Array  # shallow end
@@ -217,22 +236,12 @@ class _Bound(eqx.Module):
 def _residual(gamma, b: _Bound, spec: _Spec):
     """The root function of a bound, and whether its solve ended normally."""
     vehicle = eqx.tree_at(lambda v: v.aero, b.vehicle, LiftSign(b.vehicle.aero, b.lift_sign))
-    problem = EntryProblem(b.planet, vehicle, EntryState(b.altitude, b.speed, gamma))
-    m = _metrics_core(
-        problem,
-        b.floor,
-        b.altitude,
-        b.altitude,
-        1e-3 * b.planet.circular_speed,
-        20.0 * b.planet.time_scale,
-        spec.options,
-        stop_at_apex=b.use_margin,
-    )
-    metric = {
-        "load_factor": m.peak_load_factor,
-        "heat_rate": m.peak_heat_rate,
-        "heat_load": m.heat_load,
-    }[spec.limit]
+    entry = EntryState(b.altitude, b.speed, gamma)
+    lim = b.limits
+    limits = Limits(lim.floor_altitude, b.altitude, b.altitude, lim.min_speed, lim.max_time)
+    problem = EntryProblem(b.planet, vehicle, entry)
+    m = fly(problem, limits.resolve(b.planet, entry), spec.options, stop_at_apex=b.use_margin)
+    metric = spec.limit.metric(m)
     offset = jnp.where(b.aerocapture, b.target - b.altitude, 0.0)
     f = jnp.where(b.use_margin, m.capture_margin - offset, metric - b.target)
     return f, m.ok & ~jnp.isnan(f)
@@ -383,7 +392,7 @@ def corridor(
     entry_speed: Float[ArrayLike, "*batch"],
     *,
     kind: str = "entry",
-    limit: str = "load_factor",
+    limit: str | CorridorLimit = "load_factor",
     limit_value: Float[ArrayLike, "*batch"] | None = None,
     target_apoapsis: Float[ArrayLike, "*batch"] | None = None,
     lift_modulation: bool = True,
@@ -391,8 +400,11 @@ def corridor(
     tol_deg: float = 1e-7,
     scan_points: int = 33,
     in_axes: PyTree = (None, None, 0, 0),
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
-    options: MetricsOptions | None = None,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
+    min_speed: Float[ArrayLike, ""] | None = None,
+    max_time: Float[ArrayLike, ""] | None = None,
     **option_kwargs,
 ) -> Corridor:
     """Entry or aerocapture corridor in entry flight-path angle (batched, differentiable).
@@ -435,7 +447,8 @@ def corridor(
         limit, limit_value: for ``kind="entry"``: ``"load_factor"`` [Earth g],
             ``"heat_rate"`` [W/m^2 in SI] or ``"heat_load"`` [J/m^2 in SI] and its limit.
             (Heat limits need ``vehicle.nose_radius``. Heat load usually falls as the entry
-            steepens; its bound then limits from the shallow side.)
+            steepens; its bound then limits from the shallow side.) Or a
+            :class:`CorridorLimit`: any metric of the flight with its direction.
         target_apoapsis: for ``kind="aerocapture"``, the exit orbit's apoapsis altitude
             [length].
             ``limit_value`` and ``target_apoapsis`` are batched by their shape, whatever
@@ -455,8 +468,12 @@ def corridor(
             entry_speed)``, entries 0 (batched, leading axis N; 0-d leaves broadcast) or
             None. The default batches altitude and speed: pass arrays of speeds for a
             corridor against speed; ``(None, 0, 0, 0)`` also batches the vehicle.
-        floor_altitude: the ground [length].
-        options, option_kwargs: solver options as for :func:`jaxentry.metrics`.
+        limits: a :class:`~jaxentry.Limits` with the floor altitude (the ground by
+            default), minimum speed and time limit of every flight (defaults as for
+            :func:`jaxentry.metrics`); or those as keywords. Its exit and interface
+            altitudes must be None: a corridor's are the entry altitude.
+        options, option_kwargs: a :class:`~jaxentry.SolverOptions` or its fields as
+            keywords, as for :func:`jaxentry.metrics`.
 
     Returns:
         :class:`Corridor` with the batch shape (N,) or scalars.
@@ -467,8 +484,12 @@ def corridor(
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}; got {kind!r}")
-    if limit not in LIMITS:
-        raise ValueError(f"limit must be one of {LIMITS}; got {limit!r}")
+    if isinstance(limit, str):
+        if limit not in LIMIT_TABLE:
+            raise ValueError(f"limit must be one of {LIMITS} or a CorridorLimit; got {limit!r}")
+        limit = LIMIT_TABLE[limit]
+    elif not isinstance(limit, CorridorLimit):
+        raise ValueError(f"limit must be one of {LIMITS} or a CorridorLimit; got {limit!r}")
     lo, hi = (float(x) for x in bracket_deg)
     if not (-90.0 <= lo < hi <= 0.0):
         raise ValueError(f"bracket_deg must satisfy -90 <= steep < shallow <= 0; got {bracket_deg}")
@@ -480,8 +501,8 @@ def corridor(
         if limit_value is None:
             raise ValueError("limit_value must be given (> 0) for kind='entry'")
         check_positive("limit_value", limit_value)
-        if limit != "load_factor" and vehicle.nose_radius is None:
-            raise ValueError(f"limit={limit!r} needs vehicle.nose_radius (> 0, length)")
+        if limit.needs_nose_radius and vehicle.nose_radius is None:
+            raise ValueError(f"limit={limit.name!r} needs vehicle.nose_radius (> 0, length)")
         value_name, value = "limit_value", limit_value
     else:
         if target_apoapsis is None:
@@ -490,10 +511,17 @@ def corridor(
         value_name, value = "target_apoapsis", target_apoapsis
     check_positive("entry_speed", entry_speed, unit="(length/time)")
     check_range("entry_altitude", entry_altitude, 0.0, np.inf, lo_open=True)
-    if options is None:
-        options = MetricsOptions(**option_kwargs)
-    elif option_kwargs:
-        raise ValueError("give either options or option keywords, not both")
+    options = resolve_options(options, option_kwargs, "corridor")
+    lim = resolve_limits(
+        limits,
+        dict(floor_altitude=floor_altitude, min_speed=min_speed, max_time=max_time),
+        "corridor",
+    )
+    if lim.exit_altitude is not None or lim.interface_altitude is not None:
+        raise ValueError(
+            "corridor: limits.exit_altitude and limits.interface_altitude must be None "
+            "(a corridor's exit and interface are the entry altitude)"
+        )
     n_iter = max(1, math.ceil(math.log2((hi - lo) / (scan_points - 1) / tol_deg)))
     spec = _Spec(limit, options, scan_points, n_iter)
 
@@ -508,8 +536,8 @@ def corridor(
         jnp.array([True, kind == "aerocapture"]),  # use_margin
         jnp.full((2,), kind == "aerocapture"),
         jnp.array([sign_over, 1.0]),
-        jnp.full((2,), as_float(floor_altitude)),
-        jnp.array([False, kind == "entry" and limit == "heat_load"]),  # from_steep
+        jtu.tree_map(lambda x: jnp.stack([x, x]), lim),  # the same limits for both bounds
+        jnp.array([False, kind == "entry" and not limit.grows_steeper]),  # from_steep
         jnp.full((2,), math.radians(lo)),
         jnp.full((2,), math.radians(hi)),
     ]

@@ -1,0 +1,117 @@
+"""Named events: one table per solver, each event a name, a condition, a direction and the
+status it ends the flight with.
+
+An :class:`EventSpec` is one event. An :class:`EventTable` is the ordered set a solver
+watches: it builds the ``diffrax.Event`` (one root finder for all), reads diffrax's event
+mask back **by name**, and maps a segment's end to a :class:`~jaxentry.Status`. Order
+matters only when several events fire in the same step: the earlier-listed one's status
+wins. Adding an event is one ``EventSpec`` in one table (see ``docs/extending.md``).
+
+The conditions every solver shares are here; each reads its thresholds from the
+solve's ``args`` (``args.r_floor``, ``args.r_exit``, ``args.v_min``, dimensionless):
+
+* ``floor``: altitude above the floor; ends ``HIT_FLOOR``;
+* ``exit``: altitude below the exit altitude, crossed upwards; ends ``SKIPPED_OUT``;
+* ``min_speed``: speed above the minimum; ends ``MIN_SPEED``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import diffrax
+import jax.numpy as jnp
+import optimistix as optx
+from jaxtyping import Array, Bool
+
+from ..core._status import RUNNING, Status
+
+__all__ = ["EventSpec", "EventTable", "FLOOR", "EXIT", "MIN_SPEED"]
+
+
+class EventSpec(NamedTuple):
+    """One event.
+
+    Attributes:
+        name: how solvers and metrics refer to it.
+        condition: ``condition(t, y, args, **kwargs) -> scalar``, real-valued; the event
+            is a zero crossing (diffrax's convention).
+        direction: ``None`` (either way), ``True`` (upwards: - to +) or ``False``
+            (downwards).
+        status: the :class:`~jaxentry.Status` a terminal event ends the flight with, or
+            ``RUNNING`` for an event that only ends a segment (a peak, an apsis, an
+            output altitude).
+    """
+
+    name: str
+    condition: Callable
+    direction: bool | None
+    status: int
+
+
+def _cond_floor(t, y, args, **kwargs):
+    return y[0] - args.r_floor
+
+
+def _cond_exit(t, y, args, **kwargs):
+    return y[0] - args.r_exit
+
+
+def _cond_speed(t, y, args, **kwargs):
+    return y[1] - args.v_min
+
+
+FLOOR = EventSpec("floor", _cond_floor, None, Status.HIT_FLOOR)
+EXIT = EventSpec("exit", _cond_exit, True, Status.SKIPPED_OUT)
+MIN_SPEED = EventSpec("min_speed", _cond_speed, None, Status.MIN_SPEED)
+
+
+class EventTable:
+    """An ordered, named set of :class:`EventSpec` (hashable by its names)."""
+
+    def __init__(self, specs: Sequence[EventSpec]):
+        self.specs = tuple(specs)
+        self.names = tuple(s.name for s in self.specs)
+        if len(set(self.names)) != len(self.names):
+            raise ValueError(f"event names must be unique; got {self.names}")
+
+    def __len__(self) -> int:
+        return len(self.specs)
+
+    def event(self, root_finder: optx.AbstractRootFinder) -> diffrax.Event:
+        """The ``diffrax.Event`` watching every event of the table."""
+        return diffrax.Event(
+            [s.condition for s in self.specs],
+            root_finder=root_finder,
+            direction=[s.direction for s in self.specs],
+        )
+
+    def mask(self, sol: diffrax.Solution) -> dict[str, Bool[Array, ""]]:
+        """Which events fired, by name (all False unless the solve ended normally)."""
+        res = sol.result
+        ok = (res == diffrax.RESULTS.successful) | (res == diffrax.RESULTS.event_occurred)
+        return {n: jnp.asarray(m) & ok for n, m in zip(self.names, sol.event_mask, strict=True)}
+
+    def end_status(self, sol: diffrax.Solution, y) -> Array:
+        """Status of a segment's end.
+
+        The status of the earliest-listed event that fired (``RUNNING`` for a
+        non-terminal one); no event means the time limit; solver failures and a
+        non-finite end state override the event.
+        """
+        status = jnp.asarray(RUNNING)
+        mask = list(sol.event_mask)
+        for m, spec in zip(mask[::-1], self.specs[::-1], strict=True):
+            status = jnp.where(m, spec.status, status)
+        any_event = jnp.any(jnp.stack([jnp.asarray(m) for m in mask]))
+        res = sol.result
+        ok = (res == diffrax.RESULTS.successful) | (res == diffrax.RESULTS.event_occurred)
+        status = jnp.where(any_event, status, Status.TIME_LIMIT)
+        status = jnp.where(res == diffrax.RESULTS.max_steps_reached, Status.MAX_STEPS, status)
+        other = ~ok & (res != diffrax.RESULTS.max_steps_reached)
+        status = jnp.where(other, Status.SOLVER_FAILED, status)
+        # a solve stopped by its step budget is MAX_STEPS even if its last state is not
+        # finite (under vmap that state can depend on the other lanes' events)
+        stopped = res == diffrax.RESULTS.max_steps_reached
+        return jnp.where(jnp.all(jnp.isfinite(y)) | stopped, status, Status.NONFINITE)

@@ -1,0 +1,101 @@
+"""The result type of :func:`jaxentry.metrics`: :class:`Metrics`."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Bool, Float, Int
+
+from ..core._status import NORMAL_END, Outcome
+
+__all__ = ["Metrics"]
+
+
+class Metrics(eqx.Module):
+    """Metrics of one flight (or a batch: every field gains the batch shape).
+
+    Units are the user's (length, time, mass of the planet and vehicle); load factors are
+    in standard Earth g (``planet.standard_gravity``); angles in radians.
+
+    Attributes:
+        status: :class:`~jaxentry.Status` that ended the solve: ``HIT_FLOOR``,
+            ``SKIPPED_OUT`` (climbed through the exit altitude), ``MIN_SPEED`` or
+            ``TIME_LIMIT`` are normal ends; anything else is a failure, and every float
+            field is then NaN.
+        outcome: :class:`~jaxentry.Outcome`: ``CAPTURED`` (floor or minimum speed without
+            a skip), ``SKIP_REENTRY`` (climbed above the interface on a bound orbit),
+            ``ESCAPED`` (left through the exit altitude unbound), ``IN_FLIGHT`` (time
+            limit on a bound orbit: undecided), ``FLYBY`` (time limit on an unbound
+            orbit), ``FAILED`` (a failed solve).
+        complete: False if the trajectory had more extrema than ``max_events`` allows, so
+            that peaks after the last detected one may be missed.
+        peak_load_factor: largest aerodynamic load factor |a_aero| / g0 [g], and the
+            ``peak_load_altitude`` [length], ``peak_load_speed`` [length/time] and
+            ``peak_load_time`` [time] where it occurred.
+        peak_heat_rate: largest Sutton-Graves stagnation heat rate
+            ``k sqrt(rho / r_n) V^3`` [power/area in the user's units, W/m^2 in SI], with its
+            altitude, speed and time. NaN if ``vehicle.nose_radius`` is None.
+        heat_load: time integral of the heat rate over the flight [energy/area, J/m^2 in
+            SI]. NaN if ``vehicle.nose_radius`` is None.
+        min_altitude: lowest altitude of the flight [length], and ``min_altitude_speed``.
+        downrange: surface arc length flown [length]; ``time_of_flight`` [time].
+        final_altitude, final_speed, final_flight_path_angle: the state at the end.
+        n_skips: number of climbs after a periapsis (altitude maxima inside the solve plus
+            one for an exit after a periapsis).
+        capture_margin: highest altitude reached after the first periapsis (the Keplerian
+            apoapsis of the exit orbit if the vehicle left through the exit altitude,
+            ``+inf`` if that orbit is unbound) minus the interface altitude [length]; the
+            final altitude minus the interface altitude if there was no periapsis.
+            Negative means captured; it varies continuously with the entry state across
+            the capture boundary, which is what the corridor's root finder uses.
+        exit_apoapsis_altitude, exit_periapsis_altitude: apsides of the Keplerian orbit of
+            the final state [length] (``inf`` apoapsis for an unbound orbit); meaningful
+            for an exit (aerocapture), NaN for a failed solve.
+        exit_energy: specific orbital energy of the final state [length^2/time^2].
+        heating: True where the heat outputs are defined (the vehicle has a nose radius
+            and the solve ended normally). Without a nose radius the five heat outputs
+            are NaN and ``heating`` is False: flagged, never a bare NaN.
+        exit_bound: True where the final state's Keplerian orbit is bound (energy < 0).
+            Where it is False and the status is normal, ``exit_apoapsis_altitude`` and
+            ``capture_margin`` are ``+inf`` (no apoapsis): the only non-finite values
+            a normal status carries, and flagged by this field.
+
+    A normal status (``ok``) means every other float output is finite.
+    """
+
+    status: Int[Array, "*batch"]
+    outcome: Int[Array, "*batch"]
+    complete: Bool[Array, "*batch"]
+    peak_load_factor: Float[Array, "*batch"]
+    peak_load_altitude: Float[Array, "*batch"]
+    peak_load_speed: Float[Array, "*batch"]
+    peak_load_time: Float[Array, "*batch"]
+    peak_heat_rate: Float[Array, "*batch"]
+    peak_heat_rate_altitude: Float[Array, "*batch"]
+    peak_heat_rate_speed: Float[Array, "*batch"]
+    peak_heat_rate_time: Float[Array, "*batch"]
+    heat_load: Float[Array, "*batch"]
+    min_altitude: Float[Array, "*batch"]
+    min_altitude_speed: Float[Array, "*batch"]
+    downrange: Float[Array, "*batch"]
+    time_of_flight: Float[Array, "*batch"]
+    final_altitude: Float[Array, "*batch"]
+    final_speed: Float[Array, "*batch"]
+    final_flight_path_angle: Float[Array, "*batch"]
+    n_skips: Int[Array, "*batch"]
+    capture_margin: Float[Array, "*batch"]
+    exit_apoapsis_altitude: Float[Array, "*batch"]
+    exit_periapsis_altitude: Float[Array, "*batch"]
+    exit_energy: Float[Array, "*batch"]
+    heating: Bool[Array, "*batch"]
+    exit_bound: Bool[Array, "*batch"]
+
+    @property
+    def ok(self) -> Bool[Array, "*batch"]:
+        """True where the solve ended normally (floor, exit, minimum speed, time limit)."""
+        return jnp.isin(jnp.asarray(self.status), jnp.asarray(NORMAL_END))
+
+    @property
+    def captured(self) -> Bool[Array, "*batch"]:
+        """True where the vehicle stayed in the atmosphere (outcome ``CAPTURED``)."""
+        return jnp.asarray(self.outcome) == Outcome.CAPTURED
