@@ -1,11 +1,16 @@
 """fit_lift_program: recovering the paper's Table 3 C_L polynomial, and the other paths."""
 
+import jax
+import jax.numpy as jnp
 import numpy as np
+import optimistix as optx
 import pytest
+from jax.flatten_util import ravel_pytree
 
 import jaxentry as je
 from jaxentry.aero import ParabolicPolar, Polynomial
-from jaxentry.programs import ConstantSchedule, LiftProgram
+from jaxentry.programs import ConstantSchedule, LiftProgram, default_parameters
+from jaxentry.studies import _fit
 
 TRUE = np.array([0.1, 1.29653e-3, -8.4049e-7])
 
@@ -21,6 +26,7 @@ def table3():
     return planet, start, entry, target
 
 
+@pytest.mark.slow
 def test_table3_recovers_the_polynomial(table3):
     """From C_L = 0.1 to the paper's coefficients (1e-4 relative asked; LM gets far closer)."""
     planet, start, entry, target = table3
@@ -35,6 +41,7 @@ def test_table3_recovers_the_polynomial(table3):
     np.testing.assert_allclose(np.asarray(tr.speed), np.asarray(target.speed), atol=1e-3)
 
 
+@pytest.mark.slow
 def test_series_then_exact(table3):
     """The series stage gets near (its own model error) and the exact stage finishes."""
     planet, start, entry, target = table3
@@ -59,6 +66,7 @@ def case2_series():
     return planet, start, entry, target
 
 
+@pytest.mark.slow
 def test_lbfgs_on_the_series(case2_series):
     """optax L-BFGS (reverse-mode gradients) recovers C_L = 0.1 of the series' own output."""
     planet, start, entry, target = case2_series
@@ -70,6 +78,7 @@ def test_lbfgs_on_the_series(case2_series):
     assert res.converged and res.iterations < 30
 
 
+@pytest.mark.slow
 def test_adam_reduces_loss_and_reports_not_converged(case2_series):
     planet, start, entry, target = case2_series
     res = je.fit_lift_program(
@@ -81,6 +90,7 @@ def test_adam_reduces_loss_and_reports_not_converged(case2_series):
     assert not res.converged and "max_iterations" in res.message
 
 
+@pytest.mark.slow
 def test_fit_along_time():
     """A target at times (not altitudes), exact model, LM."""
     planet, vehicle, entry, _ = je.paper.case(2)
@@ -111,6 +121,7 @@ def test_bad_arguments(table3):
         je.fit_lift_program(planet, start, entry, t_target, model="series")
 
 
+@pytest.mark.slow
 def test_cli_fit(capsys):
     import json
 
@@ -122,3 +133,63 @@ def test_cli_fit(capsys):
     np.testing.assert_allclose([r["fitted"] for r in rows], TRUE, rtol=1e-4)
     assert main(["fit", "--n-altitudes", "2"]) == 2
     assert "--n-altitudes must be >= 3" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_vmapped_fit_core_recovers_16_programs():
+    """16 vehicles, 16 targets, one jax.vmap of the LM core: each fit recovers its own
+    program (the programs are 2% apart or more, so a mixed-up batch fails by far) and
+    matches the single fit_lift_program call from the same start."""
+    planet, _, entry, _ = je.paper.case(3)
+    alts = np.linspace(300_000.0, 200_000.0, 6)
+    n = 16
+    k = np.arange(n)
+    spread = np.stack([k, (5 * k) % n, (3 * k + 7) % n], axis=1)  # a different order each
+    true = TRUE * (0.8 + 0.4 * spread / (n - 1))
+    gaps = np.abs(true[:, None, :] / true[None, :, :] - 1).max(axis=-1) + np.eye(n)
+    assert gaps.min() > 0.02
+    start = true * np.stack(
+        [1 + 0.1 * np.cos(k), 1 - 0.2 * np.sin(2 * k), 1 + 0.3 * np.cos(3 * k)], 1
+    )
+
+    def vehicle(c):
+        lift = Polynomial(c, density_scale=1 / planet.radius)
+        return je.Vehicle(0.5, ParabolicPolar(lift, 0.4, 0.6))
+
+    def stack(trees):
+        return jax.tree.map(lambda *leaves: jnp.stack(leaves), *trees)
+
+    targets = [
+        je.FitTarget.from_trajectory(je.solve_exact(planet, vehicle(c), entry, altitudes=alts))
+        for c in true
+    ]
+    starts = [vehicle(c) for c in start]
+    x0 = jnp.stack([ravel_pytree(default_parameters(v.aero))[0] for v in starts])
+    _, unravel = ravel_pytree(default_parameters(starts[0].aero))
+    args = _fit._Args(planet, stack(starts), entry, stack(targets))
+
+    def core(x0, a):
+        return _fit.fit_core(
+            x0, a, where=default_parameters, unravel=unravel, model="exact", max_iterations=30
+        )
+
+    out = jax.vmap(core, in_axes=(0, _fit._Args(None, 0, None, 0)))(x0, args)
+    assert out.x.shape == (n, 3) and out.loss_history.shape[0] == n
+    assert bool(jnp.all(out.result == optx.RESULTS.successful))
+    assert all(int(r) in _fit._CONVERGED_REASONS for r in out.reason)
+    assert np.all(np.asarray(out.loss) < 1e-20) and np.all(np.asarray(out.iterations) < 30)
+    assert len(set(np.asarray(out.iterations).tolist())) > 1  # each stops on its own test
+    np.testing.assert_allclose(np.asarray(out.x), true, rtol=1e-5)  # its own program
+    hist, its = np.asarray(out.loss_history), np.asarray(out.iterations)
+    for i in range(n):
+        # its own history: finite up to its last step, NaN after (frozen once it stopped)
+        assert np.all(np.isfinite(hist[i, : its[i] + 1])) and np.all(
+            np.isnan(hist[i, its[i] + 1 :])
+        )
+        assert hist[i, its[i]] == float(out.loss[i])
+        single = je.fit_lift_program(planet, starts[i], entry, targets[i], max_iterations=30)
+        assert single.converged
+        assert single.loss_history[0] == pytest.approx(hist[i, 0], rel=1e-9)  # same start
+        np.testing.assert_allclose(
+            np.asarray(out.x[i]), np.asarray(single.parameters).ravel(), rtol=1e-6
+        )

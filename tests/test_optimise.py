@@ -33,6 +33,7 @@ def scan():
     return planet, entry, np.asarray(grid), np.asarray(peak), np.asarray(vfin)
 
 
+@pytest.mark.slow
 def test_unconstrained_optimum_matches_brute_force_scan(scan):
     planet, entry, grid, peak, _ = scan
     res = je.optimise_program(planet, _vehicle(0.1), entry, floor_altitude=FLOOR)
@@ -47,6 +48,7 @@ def test_unconstrained_optimum_matches_brute_force_scan(scan):
     assert res.converged and res.feasible and res.gradient_norm < 1e-6
 
 
+@pytest.mark.slow
 def test_constrained_optimum_sits_on_the_active_constraint(scan):
     planet, entry, grid, peak, vfin = scan
     lo = grid <= 0.6

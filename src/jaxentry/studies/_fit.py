@@ -4,10 +4,13 @@ The loss is the least-squares misfit of speeds and flight-path angles at the tar
 altitudes (or times), each normalised by a scale (``FitTarget.speed_scale``,
 ``FitTarget.angle_scale``). Methods:
 
-* ``"lm"`` (default): Levenberg-Marquardt with Marquardt's column scaling, so the result
-  does not depend on the parameters' units (the paper's C_L coefficients differ by six
-  orders of magnitude). The Jacobian comes from ``jax.jacfwd`` through the solver
-  (``diffrax.ForwardMode`` for the exact solve), cheapest for few parameters.
+* ``"lm"`` (default): ``optimistix.least_squares`` with ``optimistix.LevenbergMarquardt``
+  on parameters rescaled by the initial Jacobian's column norms (Marquardt's scaling), so
+  the result does not depend on the parameters' units (the paper's C_L coefficients differ
+  by six orders of magnitude). The Jacobian comes from ``jax.jacfwd`` through the solver
+  (``diffrax.ForwardMode`` for the exact solve), cheapest for few parameters. The whole
+  stage is one jitted pure function, :func:`fit_core`, which ``jax.vmap`` batches over
+  vehicles and targets.
 * ``"lbfgs"`` and ``"adam"``: optax, on parameters rescaled by the initial Jacobian's
   column norms, with reverse-mode gradients.
 
@@ -21,7 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import diffrax
 import equinox as eqx
@@ -29,6 +32,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
+import optimistix as optx
 from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
@@ -38,6 +42,8 @@ from ..models._programs import default_parameters
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
+from ..solvers._limits import Limits, resolve_limits
+from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._trajectory import Trajectory
 
 __all__ = ["FitTarget", "FitResult", "fit_lift_program", "MODELS", "METHODS"]
@@ -154,12 +160,20 @@ def _model_trajectory(args: _Args, vehicle: Vehicle, model: str, forward: bool, 
             args.entry,
             altitudes=tgt.altitudes,
             times=tgt.times,
-            adjoint=diffrax.ForwardMode() if forward else None,
-            **kw,
+            **_forward(kw, forward),
         )
     from ..solvers import _series  # noqa: PLC0415  (written by another module; imported lazily)
 
     return _series.solve_series(args.planet, vehicle, args.entry, altitudes=tgt.altitudes, **kw)
+
+
+def _forward(kw: dict, forward: bool) -> dict:
+    """solve_exact's keywords with the adjoint set to ForwardMode (for ``jax.jacfwd``)."""
+    if not forward:
+        return kw
+    if "options" in kw:
+        return {**kw, "options": kw["options"].replace(adjoint=diffrax.ForwardMode())}
+    return {**kw, "adjoint": diffrax.ForwardMode()}
 
 
 def _residual_fn(where, unravel, model, forward, kw):
@@ -192,6 +206,8 @@ def fit_lift_program(
     gtol: float = 1e-10,
     learning_rate: float = 1e-2,
     series_iterations: int | None = None,
+    options: SolverOptions | None = None,
+    limits: Limits | None = None,
     solver_options: dict | None = None,
     series_options: dict | None = None,
 ) -> FitResult:
@@ -206,17 +222,36 @@ def fit_lift_program(
         model: ``"exact"``, ``"series"`` (altitude targets only) or ``"series+exact"``.
         method: ``"lm"`` (Levenberg-Marquardt, forward-mode Jacobian), ``"lbfgs"`` or
             ``"adam"`` (optax, reverse-mode gradient).
-        max_iterations: per stage.
+        max_iterations: per stage (trial steps, accepted or rejected); for ``"lm"`` the
+            limit on optimistix's steps less one (its first step only evaluates the
+            start), and reaching it is its ``nonlinear_max_steps_reached``.
         loss_tol: stop when the loss 0.5 |r|^2 falls below it.
-        ftol: stop when an accepted step reduces the loss by less than ``ftol`` relative.
-        xtol: stop when the scaled step is below ``xtol`` relative to the scaled parameters.
+        ftol: stop when an accepted step reduces the loss by less than ``ftol`` relative
+            (``"lm"``: or a rejected step's predicted reduction is below ``ftol`` times the
+            loss).
+        xtol: stop when the scaled step is below ``xtol`` relative to the scaled parameters
+            (``"lm"``: any trial step, accepted or not, as MINPACK's test on the trust
+            region; also optimistix's own Cauchy test with ``rtol = atol = xtol``: every
+            scaled parameter and every normalised residual changed by less than
+            ``xtol * (1 + |value|)`` on an accepted step).
         gtol: stop when the gradient is orthogonal to the residual to within ``gtol``:
             max_j |J_j . r| / (|J_j| |r|) <= gtol ("lm"; MINPACK's criterion), or the scaled
             gradient's largest component is below it (optax methods).
+
+            optimistix's LM has only its Cauchy test (step *and* residual change small),
+            which a zero-residual fit at the solver's noise floor never meets, so for
+            ``"lm"`` the loss, gradient, step and loss-reduction tests are evaluated on
+            the optimistix state after every step (:class:`_TestedLM`); ``message`` names
+            the one that stopped it (or ``max_iterations reached``, or optimistix's
+            failure message), and ``converged`` is true only for a tolerance (not the
+            iteration limit, not a damping that grew past 1/eps without a reduction).
         learning_rate: for ``"adam"`` (in scaled parameters; the L-BFGS line search needs none).
         series_iterations: iterations of the series stage of ``"series+exact"``
             (default ``max_iterations``).
-        solver_options: keyword arguments for :func:`jaxentry.solve_exact` (e.g. rtol).
+        options, limits: a :class:`jaxentry.SolverOptions` and a :class:`jaxentry.Limits`
+            for the exact solves (the adjoint is replaced by ``ForwardMode`` for the
+            Jacobian); or, the older form, ``solver_options``: keyword arguments for
+            :func:`jaxentry.solve_exact` (e.g. ``rtol``), not both.
         series_options: keyword arguments for ``jaxentry.solve_series`` (e.g. order).
 
     Returns:
@@ -236,17 +271,24 @@ def fit_lift_program(
     if x0.size == 0:
         raise ValueError("parameters selects no array leaves")
     args = _Args(planet, vehicle, entry, target)
+    exact_kw = dict(solver_options or {})
+    if options is not None or limits is not None:
+        if solver_options:
+            raise ValueError("fit_lift_program: give options/limits or solver_options, not both")
+        exact_kw = {"options": resolve_options(options, {}, "fit_lift_program")}
+        if limits is not None:
+            exact_kw["limits"] = resolve_limits(limits, {}, "fit_lift_program")
     stages = ["series", "exact"] if model == "series+exact" else [model]
     x = x0
     history: list[float] = []
     messages, stage_info, converged, total = [], [], False, 0
     for k, stage in enumerate(stages):
-        kw = dict(series_options or {}) if stage == "series" else dict(solver_options or {})
+        kw = dict(series_options or {}) if stage == "series" else exact_kw
         n_it = max_iterations
         if stage == "series" and model == "series+exact" and series_iterations is not None:
             n_it = series_iterations
         run = _lm if method == "lm" else _optax
-        x, hist, conv, msg = run(
+        x, hist, conv, msg, final = run(
             x, args, where, unravel, stage, kw, n_it, loss_tol, ftol, xtol, gtol, method,
             learning_rate,
         )  # fmt: skip
@@ -256,8 +298,9 @@ def fit_lift_program(
         total += len(hist) - 1
         converged = conv
     # final residual with the last stage's model
-    _, (r, ok) = _cached_jacobian(where, unravel, stages[-1], kw)(jnp.asarray(x), args)
-    r = np.asarray(r)
+    if final is None:
+        final = _residual_and_ok(jnp.asarray(x), args, where, unravel, stages[-1], kw)
+    r, ok = (np.asarray(v) for v in final)
     n = target.speed.shape[0]
     fitted = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
     r_out = np.where(np.asarray(ok), r, np.nan)
@@ -276,81 +319,312 @@ def fit_lift_program(
     )
 
 
-_JAC_CACHE: dict = {}
+# ------------------------------------------------------------------ Levenberg-Marquardt core
+#
+# optimistix.LevenbergMarquardt works on z = x * d / _C, with d the column norms of the
+# Jacobian at the start (Marquardt's scaling: each column of dr/dz then has norm _C, so the
+# result does not depend on the parameters' units). optimistix's damping is
+# lambda = 1 / step_size with step_size = 1 at the start, i.e. lambda / _C**2 = 1e-3 relative
+# to the unit-norm columns: Nielsen's usual start, the one the NumPy loop this replaces used.
+
+_LM_DAMPING0 = 1e-3
+_C = float(np.sqrt(1.0 / _LM_DAMPING0))
+
+# why a Levenberg-Marquardt stage stopped (FitCore.reason); 0: it has not
+_RUNNING, _LOSS, _GTOL, _XTOL, _FTOL, _FTOL_PRED, _CAUCHY, _STALLED, _MAXIT = range(9)
+_CONVERGED_REASONS = (_LOSS, _GTOL, _XTOL, _FTOL, _FTOL_PRED, _CAUCHY)
+# optimistix's max_steps (static) is max_iterations + 1 rounded up to a power of two, at
+# least this: the limit itself is a traced test, so that fits differing only in
+# max_iterations or the tolerances share one compilation
+_MIN_STEPS = 128
 
 
-def _cached_jacobian(where, unravel, model, kw):
-    """The jitted (J, (r, ok)) function, reused between calls with the same structure."""
-    try:
-        key = (where, unravel, model, tuple(sorted(kw.items())))
-        hash(key)
-    except TypeError:
-        key = None
-    if key is not None and key in _JAC_CACHE:
-        return _JAC_CACHE[key]
-    res = _residual_fn(where, unravel, model, True, kw)
+def _reason_message(reason: int, loss: float, cosine: float) -> str:
+    return {
+        _LOSS: f"loss {loss:.3g} <= loss_tol",
+        _GTOL: f"gradient cosine {cosine:.3g} <= gtol",
+        _XTOL: "scaled step <= xtol",
+        _FTOL: "relative loss reduction <= ftol",
+        _FTOL_PRED: "predicted loss reduction <= ftol",
+        _CAUCHY: "optimistix Cauchy test: scaled step and residual change <= xtol",
+        _STALLED: "damping grew without a reduction (no progress)",
+        _MAXIT: "max_iterations reached",
+    }[reason]
 
-    def with_aux(x, a):
-        r, ok = res(x, a)
-        return r, (r, ok)
 
-    jac = eqx.filter_jit(jax.jacfwd(with_aux, has_aux=True))
-    if key is not None:
-        if len(_JAC_CACHE) > 32:
-            _JAC_CACHE.clear()
-        _JAC_CACHE[key] = jac
-    return jac
+class FitCore(NamedTuple):
+    """What :func:`fit_core` returns (arrays; batched under ``jax.vmap``).
+
+    Attributes:
+        x: the fitted parameters, flat (``ravel_pytree`` order), user's units.
+        loss: 0.5 * sum(residual**2) at ``x``.
+        iterations: trial steps taken (optimistix's steps less the first, which only
+            evaluates the start); every accepted or rejected step counts.
+        result: the optimistix :class:`optimistix.RESULTS` of the solve (``successful``:
+            a tolerance stopped it; ``nonlinear_max_steps_reached``: ``max_iterations``;
+            ``nonfinite``: the parameters became inf/NaN).
+        reason: which test stopped it (the ``_LOSS`` ... ``_MAXIT`` codes of this module;
+            0 when none did).
+        loss_history: loss after each trial step, index 0 the start, NaN after
+            ``iterations`` (its length is optimistix's ``max_steps``, >= max_iterations + 1).
+        residual: normalised residuals at ``x`` (speeds first, then angles; 1e3 where a
+            point was not reached).
+        ok: which residuals are real (the point was reached and is finite).
+        gradient_cosine: max_j |J_j . r| / (|J_j| |r|) at ``x``.
+    """
+
+    x: Array
+    loss: Array
+    iterations: Array
+    result: optx.RESULTS
+    reason: Array
+    loss_history: Array
+    residual: Array
+    ok: Array
+    gradient_cosine: Array
+
+
+def _gradient_cosine(J, r):
+    """MINPACK's orthogonality measure max_j |J_j . r| / (|J_j| |r|) (0 where r = 0)."""
+    cols = jnp.linalg.norm(J, axis=0)
+    g = jnp.abs(J.T @ r) / jnp.where(cols > 0, cols, 1.0)
+    rn = jnp.linalg.norm(r)
+    return jnp.where(rn > 0, jnp.max(g) / jnp.where(rn > 0, rn, 1.0), 0.0)
+
+
+class _LMState(eqx.Module):
+    inner: Any  # optimistix's Gauss-Newton state
+    history: Array
+    reason: Array
+    cosine: Array
+
+
+class _TestedLM(optx.AbstractLeastSquaresSolver):
+    """``optx.LevenbergMarquardt`` with this module's stopping tests added.
+
+    optimistix's own test (the Cauchy test: every scaled-parameter change and every
+    residual change below ``atol + rtol * |value|``) stays; the loss, gradient-cosine,
+    step and loss-reduction tests of ``fit_lift_program``'s docstring are evaluated on the
+    optimistix state after every step, and the loss after each step is recorded. Steps and
+    search are optimistix's, untouched.
+    """
+
+    lm: optx.LevenbergMarquardt
+    loss_tol: Array
+    ftol: Array
+    xtol: Array
+    gtol: Array
+    max_iterations: Array
+    n_history: int = eqx.field(static=True)
+
+    @property
+    def rtol(self):
+        return self.lm.rtol
+
+    @property
+    def atol(self):
+        return self.lm.atol
+
+    @property
+    def norm(self):
+        return self.lm.norm
+
+    def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        inner = self.lm.init(fn, y, args, options, f_struct, aux_struct, tags)
+        return _LMState(
+            inner=inner,
+            history=jnp.full(self.n_history, jnp.nan, dtype=y.dtype),
+            reason=jnp.array(_RUNNING),
+            cosine=jnp.array(jnp.inf, dtype=y.dtype),
+        )
+
+    def step(self, fn, y, args, options, state, tags):
+        old = state.inner
+        first = old.first_step
+        # the trial this step evaluates, and its Gauss-Newton predicted loss reduction
+        dz = old.y_eval - y
+        r_old = old.f_info.residual
+        f_old = 0.5 * jnp.sum(r_old**2)
+        pred = f_old - 0.5 * jnp.sum((old.f_info.jac.mv(dz) + r_old) ** 2)
+        y_new, new, aux = self.lm.step(fn, y, args, options, old, tags)
+        accepted = (new.num_accepted_steps > old.num_accepted_steps) & ~first
+        rejected = ~accepted & ~first
+        r = new.f_info.residual
+        f = 0.5 * jnp.sum(r**2)
+        cosine = _gradient_cosine(new.f_info.jac.as_matrix(), r)
+        u_norm = _C * jnp.linalg.norm(y)  # |x d|: the unit-column scaled parameters
+        # a trial step below xtol stops it whether or not it was accepted (as MINPACK's
+        # test on the trust region): at the solver's noise floor the Gauss-Newton step is
+        # tiny and its outcome noise, so the search would only shrink it further
+        small_step = ~first & (_C * jnp.linalg.norm(dz) <= self.xtol * (u_norm + self.xtol))
+        small_gain = accepted & (f_old - f <= self.ftol * f_old)
+        small_pred = rejected & (pred >= 0) & (pred <= self.ftol * f_old)
+        stalled = rejected & (new.search_state.step_size <= jnp.finfo(y.dtype).eps)
+        cauchy = accepted & new.terminate
+        out_of_steps = new.num_steps - 1 >= self.max_iterations
+        reason = jnp.array(_RUNNING)
+        # first true wins, in this order (the accepted-step tests before the ones at the
+        # new point, as the loop this replaces checked them)
+        for test, code in (
+            (stalled, _STALLED),
+            (small_step, _XTOL),
+            (small_gain, _FTOL),
+            (small_pred, _FTOL_PRED),
+            (cauchy, _CAUCHY),
+            (f <= self.loss_tol, _LOSS),
+            (cosine <= self.gtol, _GTOL),
+            (out_of_steps, _MAXIT),
+        )[::-1]:
+            reason = jnp.where(test, code, reason)
+        history = state.history.at[old.num_steps].set(f)
+        return y_new, _LMState(new, history, reason, cosine), aux
+
+    def terminate(self, fn, y, args, options, state, tags):
+        result = optx.RESULTS.where(
+            state.reason == _MAXIT, optx.RESULTS.nonlinear_max_steps_reached,
+            optx.RESULTS.successful,
+        )  # fmt: skip
+        return state.reason != _RUNNING, result
+
+    def postprocess(self, fn, y, aux, args, options, state, tags, result):
+        return y, aux, {}
+
+
+def fit_core(
+    x0: Float[Array, " n"],
+    args: _Args,
+    *,
+    where: Callable[[Any], PyTree[Array]],
+    unravel: Callable[[Array], PyTree[Array]],
+    model: str = "exact",
+    options: dict | None = None,
+    max_iterations: int = 100,
+    loss_tol: float = 1e-24,
+    ftol: float = 1e-14,
+    xtol: float = 1e-12,
+    gtol: float = 1e-10,
+) -> FitCore:
+    """One Levenberg-Marquardt stage of :func:`fit_lift_program`, as a pure function.
+
+    Jit-able and vmap-able (no host loop, no cache): ``jax.vmap`` over ``x0`` and
+    ``args`` (an ``_Args`` of planet, vehicle, entry and target; any of its leaves may be
+    batched) fits many vehicles at once. ``where``/``unravel`` say which leaves of
+    ``args.vehicle.aero`` ``x0`` holds (``ravel_pytree(where(aero))``); ``model`` is
+    ``"exact"`` or ``"series"``; ``options`` the keyword arguments of that model's solver.
+    The tolerances mean what they mean for :func:`fit_lift_program`.
+
+    The parameters handed to optimistix are ``z = x * d / _C`` with ``d`` the column norms
+    of the Jacobian at ``x0`` (Marquardt's scaling). The Jacobian of each step is formed once
+    by ``jax.jacfwd`` (``diffrax.ForwardMode`` for the exact model) and reused for all of
+    optimistix's products with it.
+
+    ``max_iterations`` (a Python int) and the tolerances (floats or arrays, which may be
+    batched) enter as traced values, so one compilation serves every value; optimistix's
+    static ``max_steps`` is ``max_iterations + 1`` rounded up to a power of two (at least
+    128), a backstop behind the traced limit.
+    """
+    steps = max(_MIN_STEPS, 1 << int(max_iterations).bit_length())
+    tol = {k: jnp.asarray(v, dtype=float) for k, v in
+           dict(loss_tol=loss_tol, ftol=ftol, xtol=xtol, gtol=gtol).items()}  # fmt: skip
+    return _fit_core(
+        x0, args, where=where, unravel=unravel, model=model, options=options,
+        max_iterations=jnp.asarray(max_iterations), max_steps=steps, **tol,
+    )  # fmt: skip
+
+
+@eqx.filter_jit
+def _fit_core(
+    x0, args, *, where, unravel, model, options, max_iterations, max_steps, loss_tol, ftol,
+    xtol, gtol,
+) -> FitCore:  # fmt: skip
+    # jitted on its own so that its trace (and that of its JVP) is reused by the several
+    # traces optimistix makes of the residual
+    res = eqx.filter_jit(_residual_fn(where, unravel, model, True, dict(options or {})))
+
+    @eqx.filter_jit
+    def jac_and_residual(x, a):
+        def with_aux(xx):
+            r, ok = res(xx, a)
+            return r, (r, ok)
+
+        return jax.jacfwd(with_aux, has_aux=True)(x)
+
+    @eqx.filter_custom_jvp
+    def dense(x, a):
+        return res(x, a)
+
+    @dense.def_jvp
+    def _dense_jvp(primals, tangents):
+        x, a = primals
+        tx, ta = tangents
+        if jax.tree_util.tree_leaves(ta):
+            raise NotImplementedError("fit_core differentiates the residual in x only")
+        J, (r, ok) = jac_and_residual(x, a)
+        return (r, ok), (None if tx is None else J @ tx, None)
+
+    J0, _ = jac_and_residual(x0, args)
+    d = jnp.linalg.norm(J0, axis=0)
+    d = jnp.where(d > 0, d, 1.0)
+
+    def fn(z, ad):
+        a, dd = ad
+        return dense(z * _C / dd, a)
+
+    solver = _TestedLM(
+        optx.LevenbergMarquardt(rtol=xtol, atol=xtol),
+        loss_tol=loss_tol,
+        ftol=ftol,
+        xtol=xtol,
+        gtol=gtol,
+        max_iterations=max_iterations,
+        n_history=max_steps,
+    )
+    sol = optx.least_squares(
+        fn,
+        solver,
+        x0 * d / _C,
+        (args, d),
+        has_aux=True,
+        max_steps=max_steps,
+        throw=False,
+    )
+    st = sol.state
+    r = st.inner.f_info.residual
+    return FitCore(
+        x=sol.value * _C / d,
+        loss=0.5 * jnp.sum(r**2),
+        iterations=sol.stats["num_steps"] - 1,
+        result=sol.result,
+        reason=st.reason,
+        loss_history=st.history,
+        residual=r,
+        ok=st.inner.aux,
+        gradient_cosine=st.cosine,
+    )
 
 
 def _lm(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gtol, method, lr):
-    """Levenberg-Marquardt (Nielsen's damping update, Marquardt column scaling)."""
-    jac = _cached_jacobian(where, unravel, model, kw)
-    J, (r, _) = jac(x, args)
-    J, r, x = np.asarray(J), np.asarray(r), np.asarray(x)
-    f = 0.5 * float(r @ r)
-    hist = [f]
-    d = np.linalg.norm(J, axis=0)
-    d = np.where(d > 0, d, 1.0)
-    lam, nu = 1e-3, 2.0
-    for _ in range(max_it):
-        if f <= loss_tol:
-            return x, hist, True, f"loss {f:.3g} <= loss_tol"
-        d = np.maximum(d, np.linalg.norm(J, axis=0))
-        Js = J / d
-        g = Js.T @ r
-        cos = np.max(np.abs(g)) / max(np.sqrt(2.0 * f), 1e-300)
-        if cos <= gtol:
-            return x, hist, True, f"gradient cosine {cos:.3g} <= gtol"
-        m = Js.shape[1]
-        A = np.vstack([Js, np.sqrt(lam) * np.eye(m)])
-        b = np.concatenate([-r, np.zeros(m)])
-        z = np.linalg.lstsq(A, b, rcond=None)[0]
-        pred = f - 0.5 * float(np.sum((Js @ z + r) ** 2))
-        x_new = x + z / d
-        J_new, (r_new, _) = jac(jnp.asarray(x_new), args)
-        r_new = np.asarray(r_new)
-        f_new = 0.5 * float(r_new @ r_new)
-        rho = (f - f_new) / pred if pred > 0 else -1.0
-        if np.isfinite(f_new) and rho > 0:
-            small_step = np.linalg.norm(z) <= xtol * (np.linalg.norm(d * x) + xtol)
-            small_gain = (f - f_new) <= ftol * f
-            x, J, r, f = x_new, np.asarray(J_new), r_new, f_new
-            hist.append(f)
-            lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
-            nu = 2.0
-            if small_step:
-                return x, hist, True, "scaled step <= xtol"
-            if small_gain:
-                return x, hist, True, "relative loss reduction <= ftol"
-        else:
-            hist.append(f)
-            if 0 <= pred <= ftol * f:
-                return x, hist, True, "predicted loss reduction <= ftol"
-            lam *= nu
-            nu *= 2.0
-            if lam > 1e16:
-                return x, hist, False, "damping grew without a reduction (no progress)"
-    return x, hist, False, "max_iterations reached"
+    """A Levenberg-Marquardt stage: :func:`fit_core`, with its outcome in words."""
+    out = fit_core(
+        jnp.asarray(x), args, where=where, unravel=unravel, model=model, options=kw,
+        max_iterations=max_it, loss_tol=loss_tol, ftol=ftol, xtol=xtol, gtol=gtol,
+    )  # fmt: skip
+    n = int(out.iterations)
+    hist = [float(v) for v in np.asarray(out.loss_history)[: n + 1]]
+    reason, loss = int(out.reason), float(out.loss)
+    if out.result == optx.RESULTS.nonlinear_max_steps_reached:
+        conv, msg = False, "max_iterations reached"
+    elif out.result != optx.RESULTS.successful:
+        conv, msg = False, f"optimistix: {optx.RESULTS[out.result]}"
+    else:
+        conv = reason in _CONVERGED_REASONS
+        msg = _reason_message(reason, loss, float(out.gradient_cosine))
+    return np.asarray(out.x), hist, conv, msg, (out.residual, out.ok)
+
+
+@eqx.filter_jit
+def _residual_and_ok(x, args, where, unravel, model, kw):
+    return _residual_fn(where, unravel, model, False, kw)(x, args)
 
 
 def _optax(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gtol, method, lr):
@@ -390,15 +664,15 @@ def _optax(x, args, where, unravel, model, kw, max_it, loss_tol, ftol, xtol, gto
 
     for _ in range(max_it):
         if hist[-1] <= loss_tol:
-            return out(z), hist, True, f"loss {hist[-1]:.3g} <= loss_tol"
+            return out(z), hist, True, f"loss {hist[-1]:.3g} <= loss_tol", None
         z_new, state, _, grad = step(z, state, args)
         if float(jnp.max(jnp.abs(grad))) <= gtol:
-            return out(z), hist, True, "scaled gradient <= gtol"
+            return out(z), hist, True, "scaled gradient <= gtol", None
         step_norm = float(jnp.linalg.norm(z_new - z))
         z = z_new
         hist.append(float(loss_jit(z, args)))
         if step_norm <= xtol * (float(jnp.linalg.norm(z + x0 / scale)) + xtol):
-            return out(z), hist, True, "scaled step <= xtol"
+            return out(z), hist, True, "scaled step <= xtol", None
         if method == "lbfgs" and abs(hist[-2] - hist[-1]) <= ftol * hist[-2]:
-            return out(z), hist, True, "relative loss reduction <= ftol"
-    return out(z), hist, False, "max_iterations reached"
+            return out(z), hist, True, "relative loss reduction <= ftol", None
+    return out(z), hist, False, "max_iterations reached", None

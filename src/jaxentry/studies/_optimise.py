@@ -9,8 +9,10 @@ The metrics come from :func:`jaxentry.metrics`, whose peaks are the solver's own
 root-found extrema of the load factor and heat rate, so the peak is a smooth function of
 the parameters wherever the maximising peak is unique (Danskin); no sampling-based max
 is involved. Gradients are forward mode (``jax.jacfwd`` with ``diffrax.ForwardMode``),
-cheapest for the few parameters a program has. The inner problems are solved by BFGS
-with an Armijo backtracking line search on parameters scaled by the initial gradient.
+cheapest for the few parameters a program has. The inner problems are solved by
+``optimistix.minimise`` with ``optimistix.BFGS`` (Armijo backtracking line search) on
+parameters scaled by the initial gradient, one jitted solve per outer iteration (the
+multipliers and the penalty weight are its arguments, so it compiles once).
 """
 
 from __future__ import annotations
@@ -24,14 +26,17 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optimistix as optx
 from jax.flatten_util import ravel_pytree
-from jaxtyping import ArrayLike, Float, PyTree
+from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from ..models._planet import Planet
 from ..models._programs import default_parameters
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ..solvers._metrics import MetricsOptions, metrics
+from ..solvers._limits import Limits, resolve_limits
+from ..solvers._metrics import metrics
+from ..solvers._options import SolverOptions, resolve_options
 from ._sensitivity import METRIC_OUTPUTS
 
 __all__ = [
@@ -151,12 +156,13 @@ def optimise_program(
     constraints: Sequence[Constraint] = (),
     parameters: Callable[[Any], PyTree] | None = None,
     method: str = "augmented_lagrangian",
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
     exit_altitude: Float[ArrayLike, ""] | None = None,
     interface_altitude: Float[ArrayLike, ""] | None = None,
     min_speed: Float[ArrayLike, ""] | None = None,
     max_time: Float[ArrayLike, ""] | None = None,
-    options: MetricsOptions | None = None,
     penalty: float = 10.0,
     max_outer: int = 10,
     max_inner: int = 40,
@@ -177,10 +183,12 @@ def optimise_program(
             (default :func:`jaxentry.programs.default_parameters`); bound them with the
             smooth transforms of :mod:`jaxentry.programs`.
         method: ``"augmented_lagrangian"`` or ``"penalty"`` (quadratic, growing weight).
-        floor_altitude, exit_altitude, interface_altitude, min_speed, max_time: the
-            flight's limits, as for :func:`jaxentry.metrics` [length, length/time, time].
-        options: :class:`jaxentry.MetricsOptions` (its adjoint becomes ForwardMode;
-            ``stop_at_apex`` and the solver set-up are kept).
+        limits: a :class:`jaxentry.Limits`, or its fields as keywords
+            (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
+            ``max_time``): the flight's limits, as for :func:`jaxentry.metrics` [length,
+            length/time, time].
+        options: a :class:`jaxentry.SolverOptions` (its adjoint becomes ForwardMode;
+            ``stop_at_apex`` and the solver set-up, controller and root finder are kept).
         penalty: initial penalty weight mu (normalised units).
         max_outer, max_inner: outer (multiplier/penalty) and inner (BFGS) iterations.
         gtol: inner stop on the scaled gradient norm.
@@ -207,62 +215,47 @@ def optimise_program(
     cons = tuple(constraints)
     where = default_parameters if parameters is None else parameters
     x0, unravel = ravel_pytree(where(vehicle.aero))
-    opts = MetricsOptions() if options is None else options
-    opts_fwd = dataclasses.replace(opts, adjoint=diffrax.ForwardMode())
-    limits = dict(
-        floor_altitude=floor_altitude,
-        exit_altitude=exit_altitude,
-        interface_altitude=interface_altitude,
-        min_speed=min_speed,
-        max_time=max_time,
-    )
-    limits = {k: jnp.asarray(float(v)) for k, v in limits.items() if v is not None}
+    opts = resolve_options(options, {}, "optimise_program")
+    opts_fwd = opts.replace(adjoint=diffrax.ForwardMode())
+    lim = resolve_limits(
+        limits,
+        dict(floor_altitude=floor_altitude, exit_altitude=exit_altitude,
+             interface_altitude=interface_altitude, min_speed=min_speed, max_time=max_time),
+        "optimise_program",
+    )  # fmt: skip
     sign = -1.0 if maximise else 1.0
 
     def values(x, o):
         v = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
-        m = metrics(planet, v, entry, options=o, **limits)
+        m = metrics(planet, v, entry, options=o, limits=lim)
         g = jnp.stack([c.g(m) for c in cons]) if cons else jnp.zeros(0)
         return jnp.concatenate([jnp.atleast_1d(getattr(m, objective)), g])
 
-    evaluate = eqx.filter_jit(lambda x: values(x, opts))
+    inner = _inner_solver(values, opts_fwd, sign, method, max_inner, gtol)
+    x0 = np.asarray(x0)
+    n_par, n_val = x0.size, 1 + len(cons)
 
-    def both(x):
-        y = values(x, opts_fwd)
-        return y, y
+    def solve(z, lam, mu, scale, f_scale, max_iterations):
+        out = inner(
+            jnp.asarray(z), jnp.asarray(lam, dtype=float).reshape(n_val - 1),
+            jnp.asarray(mu, dtype=float), jnp.asarray(x0), jnp.asarray(scale),
+            jnp.asarray(f_scale, dtype=float), jnp.asarray(max_iterations),
+        )  # fmt: skip
+        return tuple(np.asarray(v) for v in out)
 
-    jac_and_value = eqx.filter_jit(jax.jacfwd(both, has_aux=True))
-
-    def jac(x):
-        return jac_and_value(x)[0]
-
-    f0 = float(evaluate(x0)[0])
+    # values and Jacobian (in x) at the start: the jitted inner solve stopped after its
+    # first evaluation (one compilation serves both; the forward-mode solve's values are
+    # the plain solve's, only the adjoint differs)
+    _, _, y0, J0 = solve(np.zeros(n_par), np.zeros(n_val - 1), penalty, np.ones(n_par), 1.0, 0)
+    f0 = float(y0[0])
     f_scale = abs(f0) if f0 != 0 and np.isfinite(f0) else 1.0
-    J0 = np.asarray(jac(x0))
     col = np.abs(J0[0]) / f_scale
     if cons:
         col = np.maximum(col, np.max(np.abs(J0[1:]), axis=0))
     scale = np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
-    x0 = np.asarray(x0)
 
     lam = np.zeros(len(cons))
     mu = float(penalty)
-
-    def lagrangian(z, lam, mu):
-        x = x0 + scale * z
-        J, y = jac_and_value(jnp.asarray(x))
-        J, y = np.asarray(J) * scale[None, :], np.asarray(y)
-        f, df = sign * y[0] / f_scale, sign * J[0] / f_scale
-        g, dg = y[1:], J[1:]
-        if method == "augmented_lagrangian":
-            t = np.maximum(0.0, g + lam / mu)
-            val = f + 0.5 * mu * float(np.sum(t**2 - (lam / mu) ** 2))
-        else:
-            t = np.maximum(0.0, g)
-            val = f + 0.5 * mu * float(np.sum(t**2))
-        grad = df + mu * (t @ dg if len(g) else 0.0)
-        return val, grad, (y, df, dg)
-
     z = np.zeros_like(x0)
     history, message, converged = [], "max_outer reached", False
     viol_prev = np.inf
@@ -270,9 +263,9 @@ def optimise_program(
     kkt = np.inf
     for _ in range(max_outer):
         z_prev = z
-        z, gnorm, (y, df, dg) = _bfgs(
-            lambda z, lam=lam, mu=mu: lagrangian(z, lam, mu), z, max_inner, gtol
-        )
+        z, gnorm, y, Jz = solve(z, lam, mu, scale, f_scale, max_inner)
+        gnorm = float(gnorm)
+        df, dg = sign * Jz[0] / f_scale, Jz[1:]
         g = y[1:]
         history.append(float(y[0]))
         viol = float(np.max(np.maximum(g, 0.0))) if len(g) else 0.0
@@ -298,8 +291,7 @@ def optimise_program(
     if not converged:
         message = f"max_outer reached (KKT residual {kkt:.1e})"
     x = x0 + scale * z
-    y = np.asarray(evaluate(jnp.asarray(x)))
-    m_vals = y[1:]
+    m_vals = y[1:]  # y: the values at z, from the last inner solve
     rows = []
     for c, gv in zip(cons, m_vals, strict=True):
         value = c.limit + (gv * c._scale() if c.upper else -gv * c._scale())
@@ -329,36 +321,136 @@ def optimise_program(
     )
 
 
-def _bfgs(fun, z, max_it, gtol):
-    """Minimise ``fun(z) -> (value, grad, aux)`` by BFGS with Armijo backtracking."""
-    f, g, aux = fun(z)
-    n = z.size
-    H = np.eye(n)
-    for _ in range(max_it):
-        gn = float(np.linalg.norm(g))
-        if gn <= gtol or not np.isfinite(f):
-            break
-        p = -H @ g
-        if g @ p >= 0:  # not a descent direction: reset
-            H = np.eye(n)
-            p = -g
-        t, accepted = 1.0, False
-        for _ in range(30):
-            z_new = z + t * p
-            f_new, g_new, aux_new = fun(z_new)
-            if np.isfinite(f_new) and f_new <= f + 1e-4 * t * (g @ p):
-                accepted = True
-                break
-            t *= 0.5
-        if not accepted:
-            break
-        s, yv = z_new - z, g_new - g
-        sy = float(s @ yv)
-        if sy > 1e-12 * float(np.linalg.norm(s) * np.linalg.norm(yv)):
-            rho = 1.0 / sy
-            eye = np.eye(n)
-            H = (eye - rho * np.outer(s, yv)) @ H @ (eye - rho * np.outer(yv, s)) + rho * np.outer(
-                s, s
-            )
-        z, f, g, aux = z_new, f_new, g_new, aux_new
-    return z, float(np.linalg.norm(g)), aux
+_MAX_BACKTRACKS = 30  # halvings of the BFGS step before the line search gives up
+# optimistix's own (Cauchy) test for the inner solves, at machine precision: the step and
+# the change of the Lagrangian both below 1e-14 (absolute and relative) -- no progress left
+_INNER_CAUCHY_TOL = 1e-14
+_RUNNING, _GTOL, _MAX_INNER, _LINE_SEARCH, _NONFINITE, _CAUCHY = range(6)
+
+
+class _InnerState(eqx.Module):
+    inner: Any  # optimistix's quasi-Newton state
+    reason: Array
+    rejections: Array
+
+
+class _TestedBFGS(optx.AbstractMinimiser):
+    """``optx.BFGS`` (Armijo backtracking, halving, slope 1e-4) stopped on the scaled
+    gradient norm (``gtol``), after ``max_iterations`` accepted steps, after
+    ``_MAX_BACKTRACKS`` rejected trials in a row, or on a non-finite value: the tests of
+    the NumPy BFGS this replaces; optimistix's own test stays, at machine precision."""
+
+    bfgs: optx.BFGS
+    gtol: float
+    max_iterations: Array
+
+    @property
+    def rtol(self):
+        return self.bfgs.rtol
+
+    @property
+    def atol(self):
+        return self.bfgs.atol
+
+    @property
+    def norm(self):
+        return self.bfgs.norm
+
+    def init(self, fn, y, args, options, f_struct, aux_struct, tags):
+        inner = self.bfgs.init(fn, y, args, options, f_struct, aux_struct, tags)
+        return _InnerState(inner, jnp.array(_RUNNING), jnp.array(0))
+
+    def step(self, fn, y, args, options, state, tags):
+        old = state.inner
+        y_new, new, aux = self.bfgs.step(fn, y, args, options, old, tags)
+        accepted = new.num_accepted_steps > old.num_accepted_steps
+        rejections = jnp.where(accepted, 0, state.rejections + 1)
+        f, grad = new.f_info.f, new.f_info.grad
+        reason = jnp.array(_RUNNING)
+        for test, code in (
+            (jnp.linalg.norm(grad) <= self.gtol, _GTOL),
+            (~jnp.isfinite(f), _NONFINITE),
+            (new.num_accepted_steps - 1 >= self.max_iterations, _MAX_INNER),
+            (rejections >= _MAX_BACKTRACKS, _LINE_SEARCH),
+            (accepted & new.terminate, _CAUCHY),
+        )[::-1]:
+            reason = jnp.where(test, code, reason)
+        return y_new, _InnerState(new, reason, rejections), aux
+
+    def terminate(self, fn, y, args, options, state, tags):
+        return state.reason != _RUNNING, optx.RESULTS.successful
+
+    def postprocess(self, fn, y, aux, args, options, state, tags, result):
+        return y, aux, {}
+
+
+def _inner_solver(values, opts_fwd, sign, method, max_inner, gtol):
+    """The jitted inner solve of the augmented Lagrangian (or penalty) in the scaled
+    parameters z (x = x0 + scale z), by ``optx.minimise`` with :class:`_TestedBFGS`:
+    ``(z, lam, mu, x0, scale, f_scale, max_iterations) -> (z, |grad|, y, dy/dz)`` with
+    y the metric vector (objective, normalised constraints) at the returned z.
+
+    The metrics' Jacobian is formed once per evaluation by ``jax.jacfwd`` (forward mode,
+    ``diffrax.ForwardMode``) in the JVP rule of the metric vector, so optimistix's
+    gradient (a transposed JVP) costs no reverse-mode pass through the solver, and the
+    Jacobian comes back as auxiliary output (for the multipliers and the KKT test).
+    """
+
+    # jitted on its own so that its trace (and that of its JVP) is reused by the several
+    # traces optimistix makes of the Lagrangian
+    values_fwd = eqx.filter_jit(lambda x: values(x, opts_fwd))
+
+    def jac_values(z, x0, scale):
+        def both(zz):
+            v = values_fwd(x0 + scale * zz)
+            return v, v
+
+        Jz, y = jax.jacfwd(both, has_aux=True)(z)
+        return y, Jz
+
+    @eqx.filter_custom_jvp
+    def scaled_values(z, x0, scale):
+        return jac_values(z, x0, scale)
+
+    @scaled_values.def_jvp
+    def _scaled_values_jvp(primals, tangents):
+        z, x0, scale = primals
+        tz, t0, ts = tangents
+        if t0 is not None or ts is not None:
+            raise NotImplementedError("the inner solve differentiates in z only")
+        y, Jz = jac_values(z, x0, scale)
+        # dy/dz is auxiliary output: its own tangent is not formed
+        return (y, Jz), (None if tz is None else Jz @ tz, None)
+
+    def lagrangian(z, a):
+        lam, mu, x0, scale, f_scale = a
+        y, Jz = scaled_values(z, x0, scale)
+        f, g = sign * y[0] / f_scale, y[1:]
+        if method == "augmented_lagrangian":
+            t = jnp.maximum(0.0, g + lam / mu)
+            val = f + 0.5 * mu * jnp.sum(t**2 - (lam / mu) ** 2)
+        else:
+            val = f + 0.5 * mu * jnp.sum(jnp.maximum(0.0, g) ** 2)
+        return val, (y, Jz)
+
+    bfgs = optx.BFGS(rtol=_INNER_CAUCHY_TOL, atol=_INNER_CAUCHY_TOL)
+    bfgs = eqx.tree_at(
+        lambda b: b.search, bfgs, optx.BacktrackingArmijo(decrease_factor=0.5, slope=1e-4)
+    )
+
+    @eqx.filter_jit
+    def solve(z, lam, mu, x0, scale, f_scale, max_iterations):
+        sol = optx.minimise(
+            lagrangian,
+            _TestedBFGS(bfgs, gtol=gtol, max_iterations=max_iterations),
+            z,
+            (lam, mu, x0, scale, f_scale),
+            has_aux=True,
+            max_steps=(max_inner + 1) * (_MAX_BACKTRACKS + 1),
+            throw=False,
+        )
+        st = sol.state.inner  # at the last accepted point (= sol.value)
+        y, Jz = st.aux
+        return sol.value, jnp.linalg.norm(st.f_info.grad), y, Jz
+
+    return solve
