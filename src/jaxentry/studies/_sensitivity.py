@@ -35,7 +35,10 @@ from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
-from ..solvers._metrics import Metrics, MetricsOptions, metrics
+from ..solvers._limits import Limits, resolve_limits
+from ..solvers._metrics import Metrics, metrics
+from ..solvers._options import SolverOptions, resolve_options
+from ._stragglers import BUDGET_STATUSES, DEFAULT_FIRST_PASS_STEPS, OptionsBudget, TwoPass
 
 __all__ = [
     "Sensitivities",
@@ -119,50 +122,52 @@ class _Outputs(eqx.Module):
     metric_names: tuple[str, ...] = eqx.field(static=True)
     at: tuple[tuple[str, int], ...] = eqx.field(static=True)  # (kind, index into altitudes)
     altitudes: Array | None
-    floor_altitude: Array
-    options: MetricsOptions = eqx.field(static=True)
+    limits: Limits
+    options: SolverOptions = eqx.field(static=True)
     forward: bool = eqx.field(static=True)
 
     def __call__(self, planet, vehicle, entry):
         return self.evaluate(planet, vehicle, entry)[0]
 
     def evaluate(self, planet, vehicle, entry):
-        """(outputs (m,), ok): ok when every solve ended normally (reached its altitudes)."""
+        """(outputs (m,), ok, over budget): ok when every solve ended normally (reached its
+        altitudes); over budget when one may have ended because of ``max_steps``."""
         out = {}
         ok = jnp.asarray(True)
+        budget = jnp.asarray(BUDGET_STATUSES)
+        over = jnp.asarray(False)
         if self.metric_names:
-            opts = self.options
-            if self.forward:
-                opts = dataclasses.replace(opts, adjoint=diffrax.ForwardMode())
-            m = metrics(planet, vehicle, entry, floor_altitude=self.floor_altitude, options=opts)
+            m = metrics(planet, vehicle, entry, limits=self.limits, options=self._options())
             for n in self.metric_names:
                 out[n] = getattr(m, n)
             ok &= m.ok
+            over |= jnp.isin(m.status, budget)
         if self.at:
-            o = self.options  # every solver option solve_exact shares with the metrics
+            # the same options and limits object as the metrics: one solver set-up
             tr = solve_exact(
                 planet,
                 vehicle,
                 entry,
                 altitudes=self.altitudes,
-                equations=o.equations,
-                solver=o.solver,
-                rtol=o.rtol,
-                atol=o.atol,
-                max_steps=o.max_steps,
-                dtmax=o.dtmax,
-                adjoint=diffrax.ForwardMode() if self.forward else o.adjoint,
+                limits=self.limits,
+                options=self._options(),
             )
             for name, (kind, i) in zip(self._at_names(), self.at, strict=True):
                 out[name] = tr.speed[i] if kind == "speed" else tr.flight_path_angle[i]
             ok &= jnp.all(tr.reached)
-        return jnp.stack([jnp.asarray(out[n], float) for n in self.names]), ok
+            over |= jnp.isin(tr.status, budget)
+        return jnp.stack([jnp.asarray(out[n], float) for n in self.names]), ok, over
+
+    def _options(self) -> SolverOptions:
+        if self.forward:
+            return self.options.replace(adjoint=diffrax.ForwardMode())
+        return self.options
 
     def _at_names(self):
         return [n for n in self.names if "@" in n]
 
 
-def _make_outputs(names, floor_altitude, options, forward) -> _Outputs:
+def _make_outputs(names, limits: Limits, options: SolverOptions, forward: bool) -> _Outputs:
     names = tuple(names)
     if not names:
         raise ValueError("outputs must name at least one output")
@@ -189,8 +194,8 @@ def _make_outputs(names, floor_altitude, options, forward) -> _Outputs:
         metric_names=tuple(metric_names),
         at=tuple(at),
         altitudes=altitudes,
-        floor_altitude=jnp.asarray(float(floor_altitude)),
-        options=MetricsOptions() if options is None else options,
+        limits=limits,
+        options=options,
         forward=forward,
     )
 
@@ -235,8 +240,10 @@ def sensitivities(
     parameters: Sequence[str],
     outputs: Sequence[str],
     mode: str = "forward",
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
-    options: MetricsOptions | None = None,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
+    **option_kwargs,
 ) -> Sensitivities:
     """Jacobian of named ``outputs`` with respect to named ``parameters``.
 
@@ -246,11 +253,12 @@ def sensitivities(
         outputs: output names: :data:`METRIC_OUTPUTS` or ``"speed@H"``, ``"angle@H"``.
         mode: ``"forward"`` (jax.jacfwd, cheaper for few inputs) or ``"reverse"``
             (jax.jacrev, cheaper for few outputs).
-        floor_altitude: where the flight for the metrics ends [length].
-        options: :class:`jaxentry.MetricsOptions`, used by the metrics and by the
-            ``speed@H`` / ``angle@H`` solves alike (equations, solver, tolerances,
-            ``max_steps``, ``dtmax``, adjoint; the adjoint is replaced by ``ForwardMode`` in
-            forward mode).
+        limits: a :class:`jaxentry.Limits` (or the keyword ``floor_altitude``, where the
+            flight ends [length]).
+        options: a :class:`jaxentry.SolverOptions` (or its fields as keywords), used by
+            the metrics and by the ``speed@H`` / ``angle@H`` solves alike (solver,
+            controller, root finder, tolerances, ``max_steps``, ``dtmax``, equations;
+            the adjoint is replaced by ``ForwardMode`` in forward mode).
 
     Returns:
         :class:`Sensitivities`.
@@ -262,7 +270,9 @@ def sensitivities(
         raise ValueError("parameters must name at least one input")
     problem = (planet, vehicle, entry)
     x0 = jnp.stack([get_parameter(problem, n) for n in names])
-    fn = _make_outputs(outputs, floor_altitude, options, mode == "forward")
+    lim = resolve_limits(limits, dict(floor_altitude=floor_altitude), "sensitivities")
+    opts = resolve_options(options, option_kwargs, "sensitivities")
+    fn = _make_outputs(outputs, lim, opts, mode == "forward")
 
     def f(x):
         return fn(*set_parameters(problem, names, x))
@@ -288,6 +298,8 @@ class MonteCarloResult:
         mean, std, covariance: of the outputs (ddof = 1).
         percentiles: dict percentile -> (m,) array.
         output_names, parameter_names: names, in order.
+        two_pass: the sweep's :class:`~jaxentry.studies._stragglers.TwoPass` (samples
+            re-run with the full step budget), or None for a single pass.
     """
 
     samples: np.ndarray
@@ -299,6 +311,7 @@ class MonteCarloResult:
     percentiles: dict
     output_names: tuple[str, ...]
     parameter_names: tuple[str, ...]
+    two_pass: TwoPass | None = None
 
     def rows(self) -> list[dict]:
         """One row per output: mean, std and the percentiles."""
@@ -341,16 +354,23 @@ def monte_carlo(
     std: Float[ArrayLike, " n"] | None = None,
     covariance: Float[ArrayLike, "n n"] | None = None,
     percentiles: Sequence[float] = (1.0, 5.0, 50.0, 95.0, 99.0),
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
-    options: MetricsOptions | None = None,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
     batch_size: int = 64,
+    first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
+    **option_kwargs,
 ) -> MonteCarloResult:
     """Gaussian dispersions of the named inputs about the nominal, propagated exactly.
 
     Samples ``x = x0 + L z`` with ``z ~ N(0, I)`` from ``key`` (``L L^T = covariance``, or
     ``diag(std**2)``), and evaluates the outputs for every sample with
     :func:`jaxentry.sweep` (fixed-size compiled chunks). Statistics use the samples that
-    ended normally (``ok``); failed ones keep their status and NaN outputs.
+    ended normally (``ok``); failed ones keep their status and NaN outputs. ``limits``
+    and ``options`` (or ``floor_altitude`` and option keywords) as for
+    :func:`sensitivities`. ``first_pass_steps`` as for :func:`jaxentry.sweep`: samples that
+    reach that step budget re-run with the full ``max_steps`` in a compact second pass
+    (``two_pass`` of the result counts them); the values are those of one full pass.
     """
     from ._sweep import sweep  # noqa: PLC0415
 
@@ -364,16 +384,14 @@ def monte_carlo(
     L = v * np.sqrt(np.clip(w, 0.0, None))
     z = np.asarray(jax.random.normal(key, (n, len(names))))
     xs = x0[None, :] + z @ L.T
-    fn = _make_outputs(outputs, floor_altitude, options, False)
-
-    def per_sample(planet_, vehicle_, x):
-        return fn.evaluate(*set_parameters((planet_, vehicle_, entry), names, x))
-
+    lim = resolve_limits(limits, dict(floor_altitude=floor_altitude), "monte_carlo")
+    opts = resolve_options(options, option_kwargs, "monte_carlo")
+    fn = _make_outputs(outputs, lim, opts, False)
     res = sweep(
-        planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=per_sample,
-        batch_size=batch_size, chunks_per_call=1,
+        planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=_Sample(fn, names, entry),
+        batch_size=batch_size, chunks_per_call=1, first_pass_steps=first_pass_steps,
     )  # fmt: skip
-    values, ok_solve = (np.asarray(a) for a in res.outputs)
+    values, ok_solve, _ = (np.asarray(a) for a in res.outputs)
     ok = ok_solve & np.all(np.isfinite(values), axis=1)
     vals = values[ok]
     if vals.shape[0] < 2:
@@ -388,7 +406,33 @@ def monte_carlo(
         percentiles={float(q): np.percentile(vals, q, axis=0) for q in percentiles},
         output_names=fn.names,
         parameter_names=names,
+        two_pass=res.two_pass,
     )
+
+
+class _Sample(eqx.Module):
+    """One Monte Carlo sample: ``(planet, vehicle, x) -> fn.evaluate`` at the drawn ``x``.
+
+    A :class:`~jaxentry.studies._stragglers.StepBudget`, so that the sweep runs it in two
+    passes (samples that reach a small step budget re-run with the full one).
+    """
+
+    fn: _Outputs
+    names: tuple[str, ...] = eqx.field(static=True)
+    entry: EntryState
+
+    def __call__(self, planet, vehicle, x):
+        return self.fn.evaluate(*set_parameters((planet, vehicle, self.entry), self.names, x))
+
+    @property
+    def max_steps(self) -> int:
+        return self.fn.options.max_steps
+
+    def with_max_steps(self, max_steps: int) -> _Sample:
+        return OptionsBudget(self, ("fn", "options")).with_max_steps(max_steps)
+
+    def over_budget(self, outputs) -> np.ndarray:
+        return np.asarray(outputs[2], bool)
 
 
 @dataclasses.dataclass(frozen=True)

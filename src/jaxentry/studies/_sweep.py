@@ -30,49 +30,45 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
 from ..core._status import Status
-from ..core._validate import as_float
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ..solvers._metrics import Metrics, MetricsOptions, _metrics_core
-from ..solvers._segments import default_max_time, default_min_speed
+from ..solvers._flight import fly
+from ..solvers._limits import Limits, resolve_limits
+from ..solvers._metrics_result import Metrics
+from ..solvers._options import SolverOptions, resolve_options
+from ._stragglers import DEFAULT_FIRST_PASS_STEPS, OptionsBudget, budget_of, run_passes
 
 __all__ = ["sweep", "SweepResult", "MetricsFn", "split_batch"]
-
-
-def _optional_float(x):
-    return None if x is None else as_float(x)
 
 
 class MetricsFn(eqx.Module):
     """The default per-trajectory function of a sweep: :func:`jaxentry.metrics`.
 
-    Its altitudes and limits are array leaves (changing them does not recompile).
+    Its limits are array leaves (changing them does not recompile); its options static.
+    ``MetricsFn(limits, options)``; the old form ``MetricsFn(floor_altitude,
+    exit_altitude, interface_altitude, min_speed, max_time, options)`` still works.
     """
 
-    floor_altitude: Float[ArrayLike, ""] = eqx.field(converter=as_float)
-    exit_altitude: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
-    interface_altitude: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
-    min_speed: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
-    max_time: Float[ArrayLike, ""] | None = eqx.field(converter=_optional_float)
-    options: MetricsOptions = eqx.field(static=True)
+    limits: Limits
+    options: SolverOptions = eqx.field(static=True)
+
+    def __init__(self, *args, limits: Limits | None = None, options: SolverOptions | None = None):
+        if len(args) == 6:  # the old positional form
+            *values, options = args
+            limits = Limits(*values)
+        elif len(args) == 2:
+            limits, options = args
+        elif args:
+            raise TypeError("MetricsFn(limits, options) or MetricsFn(floor, exit, interface, "
+                            "min_speed, max_time, options)")  # fmt: skip
+        self.limits = Limits() if limits is None else limits
+        self.options = SolverOptions() if options is None else options
 
     def __call__(self, planet: Planet, vehicle: Vehicle, entry: EntryState) -> Metrics:
-        interface = entry.altitude if self.interface_altitude is None else self.interface_altitude
-        exit_alt = interface if self.exit_altitude is None else self.exit_altitude
-        vmin = default_min_speed(planet) if self.min_speed is None else self.min_speed
-        tmax = default_max_time(planet) if self.max_time is None else self.max_time
         problem = EntryProblem(planet, vehicle, entry)
-        return _metrics_core(
-            problem,
-            as_float(self.floor_altitude),
-            as_float(exit_alt),
-            as_float(interface),
-            as_float(vmin),
-            as_float(tmax),
-            self.options,
-        )
+        return fly(problem, self.limits.resolve(planet, entry), self.options)
 
 
 class _Static(eqx.Module):
@@ -175,13 +171,17 @@ class SweepResult:
             leading length N (shared leaves are None).
         n: number of trajectories.
         seconds: wall time of the sweep (compilation included).
+        two_pass: :class:`~jaxentry.studies._stragglers.TwoPass` (the first pass's budget,
+            the elements re-run with the full budget and the lanes that took), or None
+            for a single pass.
     """
 
-    def __init__(self, outputs, inputs, n: int, seconds: float):
+    def __init__(self, outputs, inputs, n: int, seconds: float, two_pass=None):
         self.outputs = outputs
         self.inputs = inputs
         self.n = n
         self.seconds = seconds
+        self.two_pass = two_pass
 
     def columns(self) -> dict[str, np.ndarray]:
         """Named 1-D columns: every batched scalar input, then every scalar output."""
@@ -283,12 +283,14 @@ def sweep(
     chunks_per_call: int = 8,
     devices: Sequence[jax.Device] | None = None,
     progress: bool | None = None,
-    floor_altitude: Float[ArrayLike, ""] = 0.0,
+    limits: Limits | None = None,
+    options: SolverOptions | None = None,
+    floor_altitude: Float[ArrayLike, ""] | None = None,
     exit_altitude: Float[ArrayLike, ""] | None = None,
     interface_altitude: Float[ArrayLike, ""] | None = None,
     min_speed: Float[ArrayLike, ""] | None = None,
     max_time: Float[ArrayLike, ""] | None = None,
-    options: MetricsOptions | None = None,
+    first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
     **option_kwargs,
 ) -> SweepResult:
     """Evaluate metrics (or ``fn``) over a batch of entry states and vehicles.
@@ -310,8 +312,19 @@ def sweep(
         devices: devices to shard over (default: all of ``jax.devices()``).
         progress: show a progress bar on stderr (default: when there are more than ten
             calls and stderr is a terminal).
-        floor_altitude, exit_altitude, interface_altitude, min_speed, max_time, options,
-            option_kwargs: as for :func:`jaxentry.metrics` (ignored when ``fn`` is given).
+        limits, options: a :class:`~jaxentry.Limits` and a :class:`~jaxentry.SolverOptions`
+            for :func:`jaxentry.metrics`, or their fields as keywords
+            (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
+            ``max_time``; ``rtol``, ``max_steps``, ...). Not allowed with ``fn``.
+        first_pass_steps: per-segment step budget of a first pass over every element
+            (default 2048); the elements that end it at the budget (``MAX_STEPS``) run
+            again from scratch with the full ``max_steps``, compacted
+            into chunks of their own (each in its first-pass lane), so that they no longer
+            hold up the chunks of fast elements. The outputs are those of one full-budget
+            pass, bit for bit; ``.two_pass`` counts the second pass's work. ``None``: one
+            pass. Applies to the default metrics and to an ``fn`` that is an equinox
+            Module implementing :class:`jaxentry.studies._stragglers.StepBudget` (others
+            run one pass).
 
     Returns:
         :class:`SweepResult` with host numpy arrays, ``.columns()``, ``.rows()`` and
@@ -326,13 +339,21 @@ def sweep(
         raise ValueError(f"batch_size must be an int >= 1; got {batch_size!r}")
     if not isinstance(chunks_per_call, int) or chunks_per_call < 1:
         raise ValueError(f"chunks_per_call must be an int >= 1; got {chunks_per_call!r}")
+    limit_keywords = dict(
+        floor_altitude=floor_altitude, exit_altitude=exit_altitude,
+        interface_altitude=interface_altitude, min_speed=min_speed, max_time=max_time,
+    )  # fmt: skip
     if fn is None:
-        if options is None:
-            options = MetricsOptions(**option_kwargs)
-        elif option_kwargs:
-            raise ValueError("give either options or option keywords, not both")
-        fn = MetricsFn(floor_altitude, exit_altitude, interface_altitude, min_speed, max_time,
-                       options)  # fmt: skip
+        lim = resolve_limits(limits, limit_keywords, "sweep")
+        fn = MetricsFn(lim, resolve_options(options, option_kwargs, "sweep"))
+    elif (
+        limits is not None
+        or options is not None
+        or option_kwargs
+        or any(v is not None for v in limit_keywords.values())
+    ):
+        raise ValueError("sweep: limits and options are for the default metrics; with fn, "
+                         "give them to fn itself")  # fmt: skip
     elif not isinstance(fn, eqx.Module):
         fn = _Static(fn)
     batched, shared, n = split_batch((planet, vehicle, entry), in_axes)
@@ -341,31 +362,42 @@ def sweep(
     devices = list(jax.devices() if devices is None else devices)
     n_dev = len(devices)
     per_call = batch_size * chunks_per_call * n_dev
-    n_calls = -(-n // per_call)
+    n_calls = -(-n // per_call)  # of the first pass
     show = progress if progress is not None else (n_calls > 10 and sys.stderr.isatty())
     bar = _Progress(n, bool(show))
     mesh = Mesh(np.array(devices), ("batch",)) if n_dev > 1 else None
     if mesh is not None:
         shard_in = NamedSharding(mesh, PartitionSpec("batch"))
-    host_out = None
-    host_out, treedef = None, None
-    for c in range(n_calls):
-        lo, hi = c * per_call, min((c + 1) * per_call, n)
-        xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=per_call), batched)
-        if mesh is None:
-            out = _kernel(fn, shared, jtu.tree_map(jnp.asarray, xs), batch_size)
-        else:
-            xs = jax.device_put(xs, shard_in)
-            out = _sharded_kernel(fn, shared, xs, batch_size, mesh)
-        leaves, treedef = jtu.tree_flatten(out)
-        leaves = [np.asarray(a)[: hi - lo] for a in leaves]
-        if host_out is None:
-            host_out = [np.empty((n,) + a.shape[1:], a.dtype) for a in leaves]
-        for dst, src in zip(host_out, leaves, strict=True):
-            dst[lo:hi] = src
-        bar.update(hi)
+
+    def run(fn_, part, m, compact):
+        # fixed-size calls over the m elements of part; the second pass of a two-pass
+        # sweep (compact) calls one chunk per device, so its few elements fill whole chunks
+        size = batch_size * n_dev if compact else per_call
+        host_out, treedef = None, None
+        for c in range(-(-m // size)):
+            lo, hi = c * size, min((c + 1) * size, m)
+            xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=size), part)
+            if mesh is None:
+                out = _kernel(fn_, shared, jtu.tree_map(jnp.asarray, xs), batch_size)
+            else:
+                xs = jax.device_put(xs, shard_in)
+                out = _sharded_kernel(fn_, shared, xs, batch_size, mesh)
+            leaves, treedef = jtu.tree_flatten(out)
+            leaves = [np.asarray(a)[: hi - lo] for a in leaves]
+            if host_out is None:
+                host_out = [np.empty((m,) + a.shape[1:], a.dtype) for a in leaves]
+            for dst, src in zip(host_out, leaves, strict=True):
+                dst[lo:hi] = src
+            if not compact:
+                bar.update(hi)
+        return host_out, treedef, -(-m // size) * size
+
+    budget = OptionsBudget(fn) if isinstance(fn, MetricsFn) else budget_of(fn)
+    host_out, treedef, two_pass = run_passes(
+        run, fn, budget, batched, n, first_pass_steps, batch_size
+    )
     outputs = jtu.tree_unflatten(treedef, host_out)
-    return SweepResult(outputs, batched, n, time.perf_counter() - t_start)
+    return SweepResult(outputs, batched, n, time.perf_counter() - t_start, two_pass=two_pass)
 
 
 def _padded(x, lo: int, hi: int, size: int) -> np.ndarray:
