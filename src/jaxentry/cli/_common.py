@@ -49,8 +49,15 @@ def apply_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> N
 
 def planet(name: str):
     if name not in PLANETS:
-        raise ValueError(f"planet must be one of {sorted(PLANETS)}; got {name!r}")
+        raise ValueError(f"--planet must be one of {sorted(PLANETS)}; got {name!r}")
     return PLANETS[name]
+
+
+def units(name: str) -> dict[str, str]:
+    """The unit words of a planet preset's unit system (SI, or ft-slug-s for the paper's)."""
+    if name == "earth_1963":
+        return {"length": "ft", "speed": "ft/s", "mass": "slug"}
+    return {"length": "m", "speed": "m/s", "mass": "kg"}
 
 
 def pyplot(flag: str = "--figure"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 
 import jax.numpy as jnp
@@ -10,47 +11,93 @@ import numpy as np
 from ..models._aero import Constant
 from ..models._vehicle import Vehicle
 from ..studies._corridor import KINDS, LIMITS, corridor
-from ._common import apply_config, planet, pyplot
+from . import _checks as check
+from ._common import PLANETS, apply_config, planet, pyplot, units
 from ._output import render
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "corridor",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         help="entry / aerocapture corridor bounds against entry speed and L/D",
         description="Overshoot (lift down) and undershoot (lift up) bounds in entry "
         "flight-path angle for every entry speed, L/D and limit (or target apoapsis); writes "
         "CSV or JSON and a figure.",
     )
     p.add_argument("--config", help="TOML file with any of these options (flags win)")
-    p.add_argument("--planet", default="earth")
-    p.add_argument("--altitude", type=float, default=120e3, help="interface altitude")
+    p.add_argument("--planet", default="earth", choices=sorted(PLANETS),
+                   help="planet preset (SI units; earth_1963 is ft-slug-s)")  # fmt: skip
+    p.add_argument(
+        "--altitude", type=float, default=120e3, help="interface altitude (m; ft for earth_1963)"
+    )
     p.add_argument("--speeds", type=float, nargs=3, default=[10000.0, 12000.0, 3],
-                   metavar=("MIN", "MAX", "N"))  # fmt: skip
-    p.add_argument("--lift-to-drag", type=float, nargs="+", default=[0.3])
-    p.add_argument("--ballistic-coefficient", type=float, default=100.0)
-    p.add_argument("--drag-coefficient", type=float, default=1.0)
-    p.add_argument("--nose-radius", type=float, default=0.5)
-    p.add_argument("--kind", choices=KINDS, default="entry")
-    p.add_argument("--limit", choices=LIMITS, default="load_factor")
-    p.add_argument("--limit-value", type=float, nargs="+", default=10.0,
-                   help="one or several limits (kind entry)")  # fmt: skip
+                   metavar=("MIN", "MAX", "N"),
+                   help="N entry speeds from MIN to MAX (m/s; ft/s for earth_1963)")  # fmt: skip
+    p.add_argument("--lift-to-drag", type=float, nargs="+", default=[0.3],
+                   help="one or several L/D magnitudes, >= 0")  # fmt: skip
+    p.add_argument("--ballistic-coefficient", type=float, default=100.0,
+                   help="m / (C_D A) (kg/m^2; slug/ft^2 for earth_1963)")  # fmt: skip
+    p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
+    p.add_argument("--nose-radius", type=float, default=0.5,
+                   help="for the heat limits (m; ft for earth_1963)")  # fmt: skip
+    p.add_argument("--kind", choices=KINDS, default="entry", help="corridor kind")
+    p.add_argument("--limit", choices=LIMITS, default="load_factor",
+                   help="the undershoot's limit (kind entry)")  # fmt: skip
+    p.add_argument("--limit-value", type=float, nargs="+", default=None,
+                   help="one or several limits (kind entry): load factor [g] (default 10), "
+                   "heat rate [W/m^2] or heat load [J/m^2] (no default)")  # fmt: skip
     p.add_argument("--target-apoapsis", type=float, nargs="+", default=None,
                    help="one or several exit apoapsis altitudes (kind aerocapture)")  # fmt: skip
-    p.add_argument("--tol-deg", type=float, default=1e-6)
-    p.add_argument("--rtol", type=float, default=1e-9)
+    p.add_argument("--tol-deg", type=float, default=1e-6, help="bound tolerance [deg]")
+    p.add_argument("--rtol", type=float, default=1e-9, help="solver relative tolerance")
     p.add_argument("--output", default="corridor.csv", help=".csv or .json path")
     p.add_argument("--figure", default=None, help="PNG path: corridor against speed")
     p.set_defaults(func=run, parser=p)
 
 
+def _check(args) -> None:
+    """Every argument, by flag name, before anything compiles."""
+    u = units(args.planet)
+    check.positive("--altitude", args.altitude, u["length"])
+    for x in args.lift_to_drag:
+        check.within("--lift-to-drag", x, 0.0, 10.0, "the lift magnitude; the corridor flies "
+                     "it down for the overshoot and up for the undershoot")  # fmt: skip
+    check.positive("--ballistic-coefficient", args.ballistic_coefficient,
+                   f"{u['mass']}/{u['length']}^2")  # fmt: skip
+    check.positive("--drag-coefficient", args.drag_coefficient)
+    check.positive("--nose-radius", args.nose_radius, u["length"])
+    check.positive("--tol-deg", args.tol_deg, "deg")
+    check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
+    if args.kind == "entry":
+        if args.limit_value is None:
+            if args.limit != "load_factor":
+                raise ValueError(
+                    f"--limit {args.limit} needs --limit-value "
+                    f"({'W/m^2' if args.limit == 'heat_rate' else 'J/m^2'} in SI), > 0"
+                )
+            args.limit_value = [10.0]
+        for x in np.atleast_1d(args.limit_value):
+            check.positive("--limit-value", x)
+        if args.target_apoapsis is not None:
+            raise ValueError("--target-apoapsis is for --kind aerocapture")
+    else:
+        if args.target_apoapsis is None:
+            raise ValueError(f"--kind aerocapture needs --target-apoapsis ({u['length']}), > 0")
+        for x in args.target_apoapsis:
+            check.positive("--target-apoapsis", x, u["length"])
+        if args.limit_value is not None:
+            raise ValueError("--limit-value is for --kind entry")
+
+
 def run(args) -> int:
     apply_config(args, args.parser)
+    pl = planet(args.planet)
+    speeds = check.grid("--speeds", args.speeds, 0.0, np.inf, units(args.planet)["speed"],
+                        open_lo=True)  # fmt: skip
+    _check(args)
     if args.figure:
         pyplot("--figure")  # fail before the work if matplotlib is missing
-    pl = planet(args.planet)
-    s0, s1, ns = args.speeds
-    speeds = np.linspace(s0, s1, int(ns))
     lds = np.asarray(args.lift_to_drag, float)
     # every speed x L/D x limit (or target apoapsis): the limits are batched like the rest
     key = "limit_value" if args.kind == "entry" else "target_apoapsis"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from .. import paper
@@ -15,8 +17,9 @@ from ._output import FORMATS, render
 def register(sub) -> None:
     p = sub.add_parser(
         "fit",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         help="fit a C_L polynomial in (rho - rho_e) to a paper case's exact trajectory",
-        description="Solve paper case 3 (or 4) exactly at N altitudes, then fit the "
+        description="Solve paper case 3 exactly at N altitudes, then fit the "
         "coefficients of C_L = c0 + c1 x + c2 x^2 (x = R (rho - rho_e)), starting from a "
         "constant C_L, and print fitted beside true coefficients.",
     )

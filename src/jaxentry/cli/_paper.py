@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from .. import paper
@@ -13,6 +15,7 @@ from ._output import FORMATS, render
 def register(sub) -> None:
     p = sub.add_parser(
         "paper",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         help="reproduce the paper's Tables 1-4 (printed vs jaxentry)",
         description="For each of the paper's tables: the printed exact column beside "
         "jaxentry's exact solve, and their difference (deg, ft/s); then the printed series "

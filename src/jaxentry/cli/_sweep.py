@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from ..models._aero import Constant
@@ -9,29 +11,41 @@ from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
-from ._common import apply_config, planet, pyplot
+from . import _checks as check
+from ._common import PLANETS, apply_config, planet, pyplot, units
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "sweep",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         help="peak loads, heating and capture over a grid of entry states",
         description="Metrics of every entry (speed x flight-path angle grid) of one vehicle; "
         "writes CSV and an altitude-speed map coloured by the peak load factor.",
     )
     p.add_argument("--config", help="TOML file with any of these options (flags win)")
-    p.add_argument("--planet", default="earth")
-    p.add_argument("--altitude", type=float, default=120e3, help="entry altitude [length]")
+    p.add_argument("--planet", default="earth", choices=sorted(PLANETS),
+                   help="planet preset (SI units; earth_1963 is ft-slug-s)")  # fmt: skip
+    p.add_argument(
+        "--altitude", type=float, default=120e3, help="entry altitude (m; ft for earth_1963)"
+    )
     p.add_argument("--speeds", type=float, nargs=3, default=[6000.0, 8000.0, 5],
-                   metavar=("MIN", "MAX", "N"), help="entry speeds [length/time]")  # fmt: skip
+                   metavar=("MIN", "MAX", "N"),
+                   help="N entry speeds from MIN to MAX (m/s; ft/s for earth_1963)")  # fmt: skip
     p.add_argument("--angles", type=float, nargs=3, default=[-20.0, -2.0, 5],
-                   metavar=("MIN", "MAX", "N"), help="flight-path angles [deg]")  # fmt: skip
-    p.add_argument("--ballistic-coefficient", type=float, default=100.0, help="m/(C_D A)")
-    p.add_argument("--lift-to-drag", type=float, default=0.0)
-    p.add_argument("--drag-coefficient", type=float, default=1.0)
-    p.add_argument("--nose-radius", type=float, default=0.5, help="[length]")
-    p.add_argument("--rtol", type=float, default=1e-8)
-    p.add_argument("--batch-size", type=int, default=64)
+                   metavar=("MIN", "MAX", "N"),
+                   help="N flight-path angles from MIN to MAX [deg]")  # fmt: skip
+    p.add_argument(
+        "--ballistic-coefficient",
+        type=float,
+        default=100.0,
+        help="m / (C_D A) (kg/m^2; slug/ft^2 for earth_1963)",
+    )
+    p.add_argument("--lift-to-drag", type=float, default=0.0, help="L/D (< 0: lift down)")
+    p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
+    p.add_argument("--nose-radius", type=float, default=0.5, help="(m; ft for earth_1963)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
+    p.add_argument("--batch-size", type=int, default=64, help="trajectories vmapped together")
     p.add_argument("--output", default="sweep.csv", help="CSV path")
     p.add_argument("--figure", default=None, help="PNG path for the altitude-speed map")
     p.set_defaults(func=run, parser=p)
@@ -39,19 +53,27 @@ def register(sub) -> None:
 
 def run(args) -> int:
     apply_config(args, args.parser)
+    pl = planet(args.planet)
+    u = units(args.planet)
+    # every argument checked before anything compiles, by flag name
+    speeds = check.grid("--speeds", args.speeds, 0.0, np.inf, u["speed"], open_lo=True)
+    angles = check.grid("--angles", args.angles, -90.0, 90.0, "deg")
+    check.positive("--altitude", args.altitude, u["length"])
+    check.positive("--ballistic-coefficient", args.ballistic_coefficient,
+                   f"{u['mass']}/{u['length']}^2")  # fmt: skip
+    check.positive("--drag-coefficient", args.drag_coefficient)
+    check.within("--lift-to-drag", args.lift_to_drag, -10.0, 10.0)
+    check.positive("--nose-radius", args.nose_radius, u["length"])
+    check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
+    check.count("--batch-size", args.batch_size)
     if args.figure:
         pyplot("--figure")  # fail before the work if matplotlib is missing
-    pl = planet(args.planet)
     cd = args.drag_coefficient
     veh = Vehicle.from_ballistic_coefficient(
         args.ballistic_coefficient, Constant(args.lift_to_drag * cd, cd),
         nose_radius=args.nose_radius,
     )  # fmt: skip
-    s0, s1, ns = args.speeds
-    g0, g1, ng = args.angles
-    if int(ns) < 1 or int(ng) < 1:
-        raise ValueError("--speeds and --angles need N >= 1")
-    v, g = np.meshgrid(np.linspace(s0, s1, int(ns)), np.linspace(g0, g1, int(ng)))
+    v, g = np.meshgrid(speeds, angles)
     entry = EntryState.from_degrees(args.altitude, v.ravel(), g.ravel())
     res = sweep(pl, veh, entry, batch_size=args.batch_size,
                 options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2))  # fmt: skip
