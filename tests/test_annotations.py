@@ -1,0 +1,61 @@
+"""The annotations are checked: jaxtyping's import hook with beartype decorates every
+function and dataclass of jaxentry, then representative calls of every public entry point
+run (in a fresh interpreter, since the hook must be installed before the import). A call
+whose argument or return value contradicts its annotation (type, dtype or shape) raises.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytest.importorskip("beartype")
+
+SCRIPT = textwrap.dedent(
+    """
+    import jaxtyping
+    with jaxtyping.install_import_hook("jaxentry", "beartype.beartype"):
+        import jaxentry as je
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+    from jaxentry import paper
+
+    planet, vehicle, entry, alts = paper.case(1)
+    je.solve_exact(planet, vehicle, entry, altitudes=alts, times=jnp.array([1.0, 2.0]), dense=3)
+    je.solve_series(planet, vehicle, entry, altitudes=alts)
+    je.series_terms(planet, vehicle, entry, altitudes=alts, order=3)
+    je.metrics(planet, vehicle, entry, limits=je.Limits(floor_altitude=1e3))
+    v = je.Vehicle(0.004, je.aero.Constant(0.3, 1.0), nose_radius=1.0)
+    e = je.EntryState(120e3, 7500.0, np.deg2rad(-3.0))
+    angles = jnp.deg2rad(jnp.linspace(-4.0, -2.0, 4))
+    jax.vmap(lambda g: je.metrics(je.planets.EARTH, v, je.EntryState(120e3, 7500.0, g)))(angles)
+    je.sweep(je.planets.EARTH, v, je.EntryState(120e3, 7500.0, angles), batch_size=4)
+    je.corridor(je.planets.EARTH, v, 120e3, 11000.0, limit_value=10.0, tol_deg=1e-2,
+                scan_points=3, bracket_deg=(-12.0, -1.0))
+    je.sensitivities(je.planets.EARTH, v, e, parameters=["entry.speed"],
+                     outputs=["peak_load_factor"])
+    je.load_factor(je.planets.EARTH, v, 1e-4, 7000.0, 0.3, 1.0)
+    je.keplerian_apsides(je.planets.EARTH, 120e3, 7500.0, -0.05)
+    print("annotations held")
+    # the checker is on: a string where an array is annotated is refused
+    try:
+        je.heat_rate(je.planets.EARTH, v, "dense", 7000.0)
+    except Exception as err:  # beartype's violation (or jaxtyping's TypeCheckError)
+        kind = type(err).__name__.lower()
+        assert "violation" in kind or "check" in kind, err
+        print("violation caught")
+    """
+)
+
+
+@pytest.mark.slow
+def test_public_entry_points_keep_their_annotations():
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=1200
+    )
+    assert out.returncode == 0, out.stderr[-4000:]
+    assert "annotations held" in out.stdout and "violation caught" in out.stdout
