@@ -1,3 +1,12 @@
+"""Test set-up: JAX's persistent compilation cache, shared by the xdist workers, the
+subprocesses the tests start (notebook kernels, the CLI, the sharded sweep) and repeated runs.
+
+``JAXENTRY_TEST_CACHE`` names the cache directory (default ``<repo>/.cache/jax``, git-ignored
+by the ``.cache/.gitignore`` written here); ``JAXENTRY_TEST_CACHE=0`` turns the cache off.
+Entries are keyed by the compiled program, the compile options and the jax/jaxlib versions,
+so an edited source file only adds entries (``rm -rf .cache/jax`` to reclaim the space).
+"""
+
 import os
 import sys
 from pathlib import Path
@@ -6,8 +15,30 @@ import jax
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-# A persistent compilation cache makes repeated local runs faster; CI starts cold.
-_cache = Path(__file__).resolve().parents[1] / ".jax_cache"
-if os.environ.get("JAXENTRY_TEST_CACHE", "1") == "1":
+_REPO = Path(__file__).resolve().parents[1]
+# Programs that compile faster than this are not written (the read is not much cheaper).
+_MIN_COMPILE_SECS = "0.1"
+
+
+def _cache_dir() -> Path | None:
+    value = os.environ.get("JAXENTRY_TEST_CACHE", "").strip()
+    if value.lower() in ("0", "off", "false", "no", "none"):
+        return None
+    path = _REPO / ".cache" / "jax" if value in ("", "1") else Path(value).expanduser()
+    path = path.resolve()
+    path.mkdir(parents=True, exist_ok=True)
+    if path.is_relative_to(_REPO / ".cache"):  # keep it out of git (as .pytest_cache does)
+        ignore = _REPO / ".cache" / ".gitignore"
+        if not ignore.exists():
+            ignore.write_text("# created by tests/conftest.py\n*\n")
+    return path
+
+
+_cache = _cache_dir()
+if _cache is not None:
+    # The environment reaches the subprocesses (they read JAX_* at import); the config
+    # update covers this process, whose jax is already imported.
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = str(_cache)
+    os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = _MIN_COMPILE_SECS
     jax.config.update("jax_compilation_cache_dir", str(_cache))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.5)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", float(_MIN_COMPILE_SECS))

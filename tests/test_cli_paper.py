@@ -6,15 +6,19 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from jaxentry.cli import main
 
 
+@pytest.mark.slow
 def test_paper_table_output(capsys):
     assert main(["paper", "--tables", "1"]) == 0
     out = capsys.readouterr().out
     assert "Table 1" in out and "printed_theta_deg" in out and "144345.0" in out
 
 
+@pytest.mark.slow
 def test_paper_csv_and_json(capsys):
     assert main(["paper", "--tables", "2", "--format", "csv"]) == 0
     rows = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))

@@ -11,6 +11,7 @@ import pytest
 from jaxentry.cli import main
 
 
+@pytest.mark.slow
 def test_sweep_cli_writes_csv_and_figure(tmp_path):
     out, fig = tmp_path / "s.csv", tmp_path / "s.png"
     rc = main(["sweep", "--speeds", "6500", "7500", "2", "--angles", "-15", "-5", "2",
@@ -25,6 +26,7 @@ def test_sweep_cli_writes_csv_and_figure(tmp_path):
     assert loads[(7500.0, -15)] > loads[(7500.0, -5)]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="tomllib")
 def test_corridor_cli_reads_toml_and_writes_json(tmp_path):
     cfg = tmp_path / "c.toml"

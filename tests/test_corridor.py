@@ -144,6 +144,7 @@ def flights(entry, capture):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [NOMINAL, HEAVY])
 def test_entry_bounds_satisfy_their_definitions_to_1e_6_deg(entry, flights, case):
     c = entry
@@ -162,6 +163,7 @@ def test_entry_bounds_satisfy_their_definitions_to_1e_6_deg(entry, flights, case
     np.testing.assert_allclose(n[1], N_MAX, rtol=1e-7)
 
 
+@pytest.mark.slow
 def test_batch_over_ballistic_coefficient_and_speed(entry):
     """Sub-circular entries have no overshoot bound (NaN with its status, not an error);
     every element uses its own vehicle (the heavy one's bounds, checked against their
@@ -182,6 +184,7 @@ def test_batch_over_ballistic_coefficient_and_speed(entry):
     assert np.all(np.asarray(c.overshoot_residual[1:]) <= 0)
 
 
+@pytest.mark.slow
 def test_width_gradient_in_ld_and_ballistic_coefficient_matches_fd(entry):
     def width(ld, beta):
         lds = jnp.asarray(CASES[:, 1]).at[NOMINAL].set(ld)
@@ -198,6 +201,7 @@ def test_width_gradient_in_ld_and_ballistic_coefficient_matches_fd(entry):
     assert g_ld > 0  # more lift widens the corridor
 
 
+@pytest.mark.slow
 def test_aerocapture_bounds_reach_the_target_apoapsis(entry, capture, flights):
     target = 2000e3
     c = capture
@@ -218,6 +222,7 @@ def test_aerocapture_bounds_reach_the_target_apoapsis(entry, capture, flights):
     assert float(c.overshoot[i]) > float(entry.overshoot[i])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", B_CHECKED)
 def test_several_sign_changes_give_the_bound_the_definition_asks_for(ballistic, flights, case):
     """The load residual of a ballistic entry changes sign three times in the bracket; the
@@ -251,6 +256,7 @@ def test_several_sign_changes_give_the_bound_the_definition_asks_for(ballistic, 
     assert B_FINE[changes[1]] - B_FINE[changes[0]] > 0.15
 
 
+@pytest.mark.slow
 def test_one_sign_change_gives_the_plain_bisection_result_to_1e_7_deg(
     entry, capture, ballistic, plain
 ):
@@ -278,6 +284,7 @@ def test_one_sign_change_gives_the_plain_bisection_result_to_1e_7_deg(
     assert float(plain[2].undershoot_deg[2]) < float(ballistic.undershoot_deg[2]) - 0.3
 
 
+@pytest.mark.slow
 def test_a_batch_of_limits_equals_calls_with_one_shared_limit(ballistic, ballistic_shared):
     assert len(ballistic_shared) == 3
     for lim, c in ballistic_shared.items():

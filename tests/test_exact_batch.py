@@ -3,6 +3,7 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 import jaxentry as je
 
@@ -16,6 +17,7 @@ def _problem(gamma_deg, lift):
     return planet, vehicle, entry
 
 
+@pytest.mark.slow
 def test_vmap_of_1000_mixed_cases_equals_single_solves():
     rng = np.random.default_rng(0)
     n = 1000
@@ -49,6 +51,7 @@ def test_vmap_of_1000_mixed_cases_equals_single_solves():
         )
 
 
+@pytest.mark.slow
 def test_nonfinite_and_invalid_elements_get_their_own_status():
     planet = je.planets.EARTH_1963
     gam = jnp.deg2rad(jnp.array([-5.0, jnp.nan, -5.0, -5.0, -5.0]))
@@ -90,6 +93,7 @@ def test_nan_aero_mid_flight_is_flagged_nonfinite():
     assert "non-finite" in tr.status_message() or "failed" in tr.status_message()
 
 
+@pytest.mark.slow
 def test_times_and_dense_outputs():
     planet, vehicle, entry = _problem(-5.0, 0.0)
     by_alt = je.solve_exact(planet, vehicle, entry, altitudes=ALTS)
@@ -118,6 +122,7 @@ def test_reduced_equations_differ_slightly_from_full():
     assert 0.005 < d_theta < 0.1 and 1 < d_v < 50
 
 
+@pytest.mark.slow
 def test_vmap_over_planet_and_vehicle_leaves_equals_single_solves():
     entry = je.EntryState.from_degrees(300e3, 30e3, -6.0)
     base = je.planets.EARTH_1963

@@ -1,6 +1,7 @@
 """Property tests: solve_exact against scipy's DOP853 at rtol 1e-12, SI and ft-slug-s."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from reference import scipy_entry
@@ -69,6 +70,7 @@ def test_constant_coefficients(data, units):
     _check(planet, vehicle, entry, alts, lambda v, rho, h, ve, rhoe: (cl, cd))
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(data=st.data(), units=st.sampled_from(["SI", "ft"]))
 def test_polynomial_coefficients(data, units):

@@ -379,6 +379,7 @@ def test_tripwire_fires_on_good_input():
 # 2. traced bad input: per-element status, the others unchanged
 
 
+@pytest.mark.slow
 def test_metrics_invalid_traced_inputs_fail_alone(metrics_run):
     x, kind, m, _ = metrics_run
     valid = spec_valid(x)
@@ -429,17 +430,20 @@ def _assert_same(mixed, alone, idx, x, label):
     )
 
 
+@pytest.mark.slow
 def test_metrics_valid_elements_unchanged_by_invalid_ones(metrics_run):
     x, kind, m, (idx, alone) = metrics_run
     assert (kind[idx] == 0).all() and (kind != 0).sum() > N_METRICS // 4
     _assert_same(m, alone, idx, x, "metrics")
 
 
+@pytest.mark.slow
 def test_exact_valid_elements_unchanged_by_invalid_ones(exact_run):
     x, kind, tr, (idx, alone) = exact_run
     _assert_same(tr, alone, idx, x, "solve_exact")
 
 
+@pytest.mark.slow
 def test_exact_invalid_traced_inputs_fail_alone(exact_run):
     x, kind, tr, _ = exact_run
     valid = spec_valid(x, nose=False)
@@ -451,6 +455,7 @@ def test_exact_invalid_traced_inputs_fail_alone(exact_run):
 # 3. a success status means finite outputs
 
 
+@pytest.mark.slow
 def test_metrics_success_means_finite(metrics_run):
     x, kind, m, _ = metrics_run
     errors = _check_metrics_finite(x, m, expect_heating=None)
@@ -464,6 +469,7 @@ def test_metrics_success_means_finite(metrics_run):
     assert not errors, f"statuses {counts}\n" + "\n\n".join(errors)
 
 
+@pytest.mark.slow
 def test_metrics_failure_is_flagged(metrics_run):
     x, kind, m, _ = metrics_run
     ok = np.asarray(m.ok)
@@ -476,6 +482,7 @@ def test_metrics_failure_is_flagged(metrics_run):
         assert isinstance(msg, str) and msg.strip(), f"no message for status {s}"
 
 
+@pytest.mark.slow
 def test_exact_success_means_finite(exact_run):
     x, kind, tr, _ = exact_run
     reached_all = np.asarray(tr.status) == je.Status.REACHED
@@ -515,6 +522,7 @@ def test_outcome_enum_has_every_ending():
     assert not missing, f"Outcome lacks {sorted(missing)}"
 
 
+@pytest.mark.slow
 def test_each_ending_has_its_outcome(metrics_run):
     x, kind, m, _ = metrics_run
     if not {"IN_FLIGHT", "FLYBY"} <= {o.name for o in je.Outcome}:
@@ -544,6 +552,7 @@ def test_each_ending_has_its_outcome(metrics_run):
 # 5. sweeps
 
 
+@pytest.mark.slow
 def test_sweep_success_means_finite():
     """``je.sweep`` over vehicles without a nose radius and hostile entry states."""
     x, kind = draw(SEED + 2, N_SWEEP)

@@ -137,6 +137,7 @@ def ballistic_batch():
     return jax.vmap(lambda ee: je.metrics(EARTH, veh, ee))(e)
 
 
+@pytest.mark.slow
 def test_allen_eggers_steep_ballistic_entry(ballistic_batch):
     """n_max = V_e^2 sin|gamma_e| / (2 e H g0) at V = V_e e^(-1/2), gravity neglected."""
     v_e, gam, H = 11000.0, 60.0, 7200.0
@@ -198,6 +199,7 @@ def test_skip_outcomes():
     assert int(m3.outcome) == je.Outcome.CAPTURED and float(m3.capture_margin) < 0
 
 
+@pytest.mark.slow
 def test_invalid_and_nonfinite_inputs_get_a_status(ballistic_batch):
     m = ballistic_batch
     assert int(m.status[1]) == je.Status.INVALID_INPUT
@@ -221,6 +223,7 @@ def test_load_factor_and_heat_rate_helpers():
         je.heat_rate(EARTH, je.Vehicle(0.01, aero.Constant(0.0, 1.0)), 1e-4, 7000.0)
 
 
+@pytest.mark.slow
 def test_peak_load_gradient_matches_finite_differences():
     """d(peak load)/d(entry angle), reverse mode through the event-terminated solve."""
 

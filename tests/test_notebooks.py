@@ -4,6 +4,9 @@ from pathlib import Path
 
 import pytest
 
+# each notebook is a fresh kernel (its own imports and compilations): minutes in all
+pytestmark = pytest.mark.slow
+
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 

@@ -20,6 +20,7 @@ def test_exact_columns_match_printed_tables(n):
     assert d_speed.max() < 5e-4, d_speed
 
 
+@pytest.mark.slow
 def test_printed_variant_differs_as_documented():
     # docs/paper-conventions.md: with the printed C_D = 0.41, Table 2's bottom speed is
     # 26,367 ft/s, not 26,402; with the literal density variable, Tables 3-4 are off by

@@ -56,6 +56,7 @@ def case1_metrics():
     return run
 
 
+@pytest.mark.slow
 def test_metrics_flies_the_case1_entries_that_used_to_fail(case1_metrics):
     # -3.4050405 and -3.44954495 deg gave SOLVER_FAILED (an unbracketed Newton root find of
     # the periapsis / heat-peak event hit its step limit); a dense sweep around them too
@@ -69,6 +70,7 @@ def test_metrics_flies_the_case1_entries_that_used_to_fail(case1_metrics):
     assert np.max(np.abs(np.diff(peak))) < 0.01 * np.max(peak)
 
 
+@pytest.mark.slow
 def test_metrics_near_the_skip_boundary(case1_metrics):
     """A dense sweep across the skip/capture boundary of case 1: every solve ends
     normally, and the capture margin changes sign exactly once."""
@@ -81,6 +83,7 @@ def test_metrics_near_the_skip_boundary(case1_metrics):
     assert np.sum(np.diff(np.sign(margin)) != 0) == 1
 
 
+@pytest.mark.slow
 def test_perturbed_time_program_never_fails_a_solve():
     """A time-scheduled lift program moved by 1e-7 per parameter: the load-peak root find
     used to fail where the load factor has a local minimum next to a peak."""
@@ -105,6 +108,7 @@ def test_perturbed_time_program_never_fails_a_solve():
     assert spread < 1e-4
 
 
+@pytest.mark.slow
 def test_traced_nose_radius_is_checked_like_a_concrete_one():
     vehicle = je.Vehicle(0.01, je.aero.Constant(0.3, 1.0), nose_radius=1.0)
     entry = je.EntryState(120e3, 7500.0, -0.1)
@@ -130,6 +134,7 @@ def test_traced_nose_radius_is_checked_like_a_concrete_one():
     assert float(m.peak_heat_rate[0]) == pytest.approx(float(alone.peak_heat_rate), rel=1e-12)
 
 
+@pytest.mark.slow
 def test_heat_outputs_without_a_nose_radius_are_flagged():
     vehicle = je.Vehicle(0.01, je.aero.Constant(0.3, 1.0))
     m = je.metrics(EARTH, vehicle, je.EntryState(120e3, 7500.0, -0.1))

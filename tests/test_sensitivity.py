@@ -8,6 +8,10 @@ import pytest
 
 import jaxentry as je
 
+# every test here compiles a Jacobian of metrics and solve_exact (the cheapest also needs
+# the module's forward-mode one): none fits the quick subset
+pytestmark = pytest.mark.slow
+
 PARAMS = ["entry.speed", "entry.flight_path_angle", "planet.atmosphere.scale_height",
           "vehicle.aero.lift_model.lift[1,0]"]  # fmt: skip
 OUTPUTS = ["peak_load_factor", "heat_load", "speed@200000", "angle@200000"]

@@ -115,6 +115,7 @@ def test_solve_series_is_the_partial_sum():
 
 
 # -- the printed tables ----------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("n", paper.CASES)
 def test_printed_series_speeds_within_035_percent(n):
     planet, vehicle, entry, alts = paper_case(n)
@@ -126,6 +127,7 @@ def test_printed_series_speeds_within_035_percent(n):
 
 
 # -- convergence with order --------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("equations", ["reduced", "full"])
 @pytest.mark.parametrize("n", paper.CASES)
 def test_error_falls_with_order_at_every_altitude(n, equations):
@@ -146,6 +148,7 @@ def test_error_falls_with_order_at_every_altitude(n, equations):
     assert dv[-1, -1] < dv[0, -1] / 4 and dth[-1, -1] < dth[0, -1] / 4
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("equations", ["reduced", "full"])
 def test_reference_is_the_exact_solver(equations):
     """The scipy log-density reference and solve_exact (time form) are the same system."""
@@ -160,6 +163,7 @@ def test_reference_is_the_exact_solver(equations):
     )
 
 
+@pytest.mark.slow
 def test_time_downrange_heat_come_out_of_the_expansion():
     """t, phi and w converge with order too (more slowly than v: they integrate 1/sin(theta))."""
     planet, vehicle, entry, alts = paper_case(1)
@@ -189,6 +193,7 @@ def test_time_downrange_heat_come_out_of_the_expansion():
         )
 
 
+@pytest.mark.slow
 def test_error_scales_as_eps_to_the_order_plus_one():
     """Holding rho/rho_e (s) fixed and rho_e fixed, vary eps = H/R: err_N ~ eps^(N+1)."""
     planet0, vehicle, entry, alts = paper_case(3)
@@ -214,6 +219,7 @@ def test_error_scales_as_eps_to_the_order_plus_one():
 
 
 # -- batching, jit, gradients -------------------------------------------------------------------
+@pytest.mark.slow
 def test_vmap_over_1000_entry_states_equals_single_evaluations():
     planet, vehicle, _, _ = paper_case(2)
     rng = np.random.default_rng(0)
@@ -245,6 +251,7 @@ def test_vmap_over_1000_entry_states_equals_single_evaluations():
             )
 
 
+@pytest.mark.slow
 def test_vmap_over_vehicles_and_jit():
     planet, vehicle, entry, alts = paper_case(3)
     k = jnp.array([0.5, 0.6, 0.7])
@@ -267,6 +274,7 @@ def _outputs(planet, vehicle, entry, alts, order):
     return jnp.concatenate([tr.speed, tr.flight_path_angle, tr.time])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("mode", "order", "n"), [("fwd", 2, 4), ("rev", 4, 1)])
 def test_gradients_match_central_differences(mode, order, n):
     """Entry values and aero parameters; order 4 takes the Picard-loop path."""

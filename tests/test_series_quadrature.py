@@ -59,6 +59,7 @@ def test_derivative_of_cumulative_integral_is_the_integrand():
         np.testing.assert_allclose(d, np.exp(s0), rtol=1e-11)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case, order", [(4, 2), (1, 2), (4, 6), (1, 8)])
 def test_default_nodes_are_converged_for_the_paper_cases(case, order):
     """The terms with the default degree (12 + 6 order) equal those with twice it."""

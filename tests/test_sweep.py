@@ -43,6 +43,7 @@ def clean():
     return e, _sweep(_vehicle(np.full(40, 0.3)), e)
 
 
+@pytest.mark.slow
 def test_sweep_equals_elementwise_metrics_and_does_not_recompile(clean):
     e, r = clean
     assert r.n == 40 and r.outputs.peak_load_factor.shape == (40,)
@@ -62,6 +63,7 @@ def test_sweep_equals_elementwise_metrics_and_does_not_recompile(clean):
     np.testing.assert_allclose(r.outputs.heat_load[i], float(m.heat_load), rtol=1e-9)
 
 
+@pytest.mark.slow
 def test_one_bad_element_gets_its_status_and_leaves_the_others_bit_identical(clean):
     e, r = clean
     speed = np.array(e.speed)
@@ -82,6 +84,7 @@ def test_one_bad_element_gets_its_status_and_leaves_the_others_bit_identical(cle
         )
 
 
+@pytest.mark.slow
 def test_table_and_csv(clean, tmp_path):
     e, r = clean
     cols = r.columns()
@@ -152,6 +155,7 @@ _SHARDED = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_sharded_sweep_equals_unsharded():
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
     env["JAX_PLATFORMS"] = "cpu"
