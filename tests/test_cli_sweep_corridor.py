@@ -49,8 +49,10 @@ def test_corridor_cli_reads_toml_and_writes_json(tmp_path):
 
 
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
-    assert main(["sweep", "--planet", "pluto", "--output", str(tmp_path / "x.csv")]) == 2
-    assert "planet must be one of" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exc:  # argparse refuses a planet not among its choices
+        main(["sweep", "--planet", "pluto", "--output", str(tmp_path / "x.csv")])
+    assert exc.value.code == 2
+    assert "--planet: invalid choice: 'pluto'" in capsys.readouterr().err
     cfg = tmp_path / "bad.toml"
     cfg.write_text("no_such_option = 1\n")
     if sys.version_info >= (3, 11):
