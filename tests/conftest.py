@@ -16,8 +16,9 @@ import jax
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 _REPO = Path(__file__).resolve().parents[1]
-# Programs that compile faster than this are not written (the read is not much cheaper).
-_MIN_COMPILE_SECS = "0.1"
+# Every program is written, however fast it compiled: reading a cached program back costs a
+# few milliseconds, less than compiling even the small ones.
+_MIN_COMPILE_SECS = "0"
 
 
 def _cache_dir() -> Path | None:
