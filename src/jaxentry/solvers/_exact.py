@@ -158,6 +158,30 @@ def _end_status(sol, y):
     return EVENTS.end_status(sol, y)
 
 
+def _altitude_scan(args, r_targets, y0, status0, t_max, opts):
+    """The diffrax path's altitude outputs: one event-terminated segment per altitude."""
+
+    def segment(carry, r_target):
+        t, y, st = carry
+        running = st == _RUNNING
+        need = running & (r_target < y[0])
+        t1 = jnp.where(need, t_max, t)
+        a = eqx.tree_at(lambda x: x.r_target, args, r_target)
+        sol, _, _, t_fin, y_fin = _integrate(a, t, t1, y, opts)
+        seg_status = _end_status(sol, y_fin)
+        hit = need & (seg_status == _RUNNING)
+        already = running & ~need  # the target is the entry altitude itself
+        reached = hit | already
+        t_new = jnp.where(need, t_fin, t)
+        y_new = jnp.where(need, y_fin, y)
+        st_new = jnp.where(running & need & ~hit, seg_status, st)
+        out = jnp.where(reached, y_new, jnp.nan)
+        out_t = jnp.where(reached, t_new, jnp.nan)
+        return (t_new, y_new, st_new), (out, out_t, reached)
+
+    return jax.lax.scan(segment, (jnp.zeros(()), y0, status0), r_targets)
+
+
 @eqx.filter_jit
 def _solve(
     problem, alts, ts, limits: ResolvedLimits, opts: SolverOptions, n_dense: int | None
@@ -178,30 +202,27 @@ def _solve(
     pieces_y, pieces_t, pieces_ok = [], [], []
     t_end, y_end, status = jnp.zeros(()), y0, status0
 
+    fast = opts.use_fast_kernel
+    if fast:
+        from ._fast_exact import fast_outputs
+
+        def fast_piece(targets, by_time, t_stop):
+            ys, tks, rk, st, t_fin, y_fin = fast_outputs(
+                problem, y0, targets, by_time, t_stop, status0, args.r_floor, args.r_exit,
+                args.v_min, opts,
+            )  # fmt: skip
+            ys = jnp.where(rk[:, None], ys, jnp.nan)
+            tks = jnp.where(rk, tks, jnp.nan)
+            return ys, tks, rk, jnp.where(st == Status.REACHED, _RUNNING, st), t_fin, y_fin
+
     if alts is not None:
         r_targets = nd.r_of_altitude(alts)
-
-        def segment(carry, r_target):
-            t, y, st = carry
-            running = st == _RUNNING
-            need = running & (r_target < y[0])
-            t1 = jnp.where(need, t_max, t)
-            a = eqx.tree_at(lambda x: x.r_target, args, r_target)
-            sol, _, _, t_fin, y_fin = _integrate(a, t, t1, y, opts)
-            seg_status = _end_status(sol, y_fin)
-            hit = need & (seg_status == _RUNNING)
-            already = running & ~need  # the target is the entry altitude itself
-            reached = hit | already
-            t_new = jnp.where(need, t_fin, t)
-            y_new = jnp.where(need, y_fin, y)
-            st_new = jnp.where(running & need & ~hit, seg_status, st)
-            out = jnp.where(reached, y_new, jnp.nan)
-            out_t = jnp.where(reached, t_new, jnp.nan)
-            return (t_new, y_new, st_new), (out, out_t, reached)
-
-        (t_end, y_end, status), (ys, tks, rk) = jax.lax.scan(
-            segment, (jnp.zeros(()), y0, status0), r_targets
-        )
+        if fast:
+            ys, tks, rk, status, t_end, y_end = fast_piece(r_targets, False, t_max)
+        else:
+            (t_end, y_end, status), (ys, tks, rk) = _altitude_scan(
+                args, r_targets, y0, status0, t_max, opts
+            )
         pieces_y.append(ys)
         pieces_t.append(tks)
         pieces_ok.append(rk)
@@ -209,15 +230,22 @@ def _solve(
     if ts is not None:
         tn = nd.t_of_time(ts)
         t1 = jnp.where(ok, jnp.minimum(tn[-1], t_max), 0.0)
-        tn_c = jnp.minimum(tn, t1)
-        sol, ts_s, ys_s, t_fin, y_fin = _integrate(args, 0.0, t1, y0, opts, ts=tn_c)
-        st = _end_status(sol, y_fin)
-        # outputs after a terminating event are left as inf by diffrax
-        rk = ok & (tn <= t1) & jnp.isfinite(ts_s) & jnp.all(jnp.isfinite(ys_s), axis=-1)
-        beyond = tn[-1] > t_max
-        st = jnp.where((st == Status.TIME_LIMIT) & ~beyond, _RUNNING, st)
-        pieces_y.append(jnp.where(rk[:, None], ys_s, jnp.nan))
-        pieces_t.append(jnp.where(rk, tn, jnp.nan))
+        if fast:
+            ys_s, tks_s, rk, st, t_fin, y_fin = fast_piece(tn, True, t1)
+            beyond = tn[-1] > t_max
+            st = jnp.where((st == Status.TIME_LIMIT) & ~beyond, _RUNNING, st)
+            pieces_y.append(ys_s)
+            pieces_t.append(tks_s)
+        else:
+            tn_c = jnp.minimum(tn, t1)
+            sol, ts_s, ys_s, t_fin, y_fin = _integrate(args, 0.0, t1, y0, opts, ts=tn_c)
+            st = _end_status(sol, y_fin)
+            # outputs after a terminating event are left as inf by diffrax
+            rk = ok & (tn <= t1) & jnp.isfinite(ts_s) & jnp.all(jnp.isfinite(ys_s), axis=-1)
+            beyond = tn[-1] > t_max
+            st = jnp.where((st == Status.TIME_LIMIT) & ~beyond, _RUNNING, st)
+            pieces_y.append(jnp.where(rk[:, None], ys_s, jnp.nan))
+            pieces_t.append(jnp.where(rk, tn, jnp.nan))
         pieces_ok.append(rk)
         status = jnp.where(status == _RUNNING, st, status)
         if alts is None:
@@ -226,13 +254,20 @@ def _solve(
     if n_dense is not None:
         if alts is None and ts is None:
             # run to the end (an event or the time limit) to learn where to stop
-            sol, _, _, t_end, y_end = _integrate(args, 0.0, t_max, y0, opts)
-            st = _end_status(sol, y_end)
+            if fast:
+                no_target = jnp.full((1,), -jnp.inf)
+                *_, st, t_end, y_end = fast_piece(no_target, False, t_max)
+            else:
+                sol, _, _, t_end, y_end = _integrate(args, 0.0, t_max, y0, opts)
+                st = _end_status(sol, y_end)
             status = jnp.where(status == _RUNNING, st, status)
         t_end_safe = jnp.where(jnp.isfinite(t_end), t_end, 0.0)
         td = jnp.linspace(0.0, 1.0, n_dense) * t_end_safe
-        _, _, ys_d, _, _ = _integrate(args, 0.0, t_end_safe, y0, opts, ts=td)
-        rk = ok & jnp.all(jnp.isfinite(ys_d), axis=-1)
+        if fast:
+            ys_d, _, rk, *_ = fast_piece(td, True, t_end_safe)
+        else:
+            _, _, ys_d, _, _ = _integrate(args, 0.0, t_end_safe, y0, opts, ts=td)
+            rk = ok & jnp.all(jnp.isfinite(ys_d), axis=-1)
         pieces_y.append(jnp.where(rk[:, None], ys_d, jnp.nan))
         pieces_t.append(jnp.where(rk, td, jnp.nan))
         pieces_ok.append(rk)

@@ -153,6 +153,24 @@ def fly(
 ) -> Metrics:
     """The metrics flight: the package-internal core of ``metrics``, ``sweep``, ``corridor``.
 
+    On the fast kernel (:mod:`._fast_flight`) when ``opts.use_fast_kernel``, else on the
+    diffrax path (:func:`fly_diffrax`); the arguments are those of :func:`fly_diffrax`.
+    """
+    if opts.use_fast_kernel:
+        from ._fast_flight import fly_fast
+
+        return fly_fast(problem, limits, opts, stop_at_apex)
+    return fly_diffrax(problem, limits, opts, stop_at_apex)
+
+
+def fly_diffrax(
+    problem: EntryProblem,
+    limits: ResolvedLimits,
+    opts: SolverOptions,
+    stop_at_apex: Bool[ArrayLike, ""] = False,
+) -> Metrics:
+    """The metrics flight as a scan of event-terminated ``diffeqsolve`` segments.
+
     Arguments:
         problem: the planet, vehicle and entry state.
         limits: every limit, resolved (:meth:`jaxentry.Limits.resolve`).

@@ -27,7 +27,8 @@ class Metrics(eqx.Module):
             ``ESCAPED`` (left through the exit altitude unbound), ``IN_FLIGHT`` (time
             limit on a bound orbit: undecided), ``FLYBY`` (time limit on an unbound
             orbit), ``FAILED`` (a failed solve).
-        complete: False if the trajectory had more extrema than ``max_events`` allows, so
+        complete: (diffrax path) False if the trajectory had more extrema than
+            ``max_events`` allows (the fast kernel follows them all: True), so
             that peaks after the last detected one may be missed.
         peak_load_factor: largest aerodynamic load factor |a_aero| / g0 [g], and the
             ``peak_load_altitude`` [length], ``peak_load_speed`` [length/time] and

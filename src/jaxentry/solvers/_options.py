@@ -21,7 +21,10 @@ import optimistix as optx
 from ..equations._dynamics import check_equations
 from ._rootfind import SummedEvents, event_root_finder
 
-__all__ = ["SolverOptions", "resolve_options", "DEFAULT_ADJOINT", "OPTION_NAMES"]
+__all__ = ["SolverOptions", "resolve_options", "DEFAULT_ADJOINT", "OPTION_NAMES", "KERNELS"]
+
+#: The integrators of ``SolverOptions.kernel``.
+KERNELS = ("auto", "fast", "diffrax")
 
 #: Reverse-mode default: a fixed number of checkpoints per event segment (measured
 #: 1.2-2x cheaper than diffrax's unbounded default for these short segments).
@@ -49,7 +52,10 @@ class SolverOptions:
             where trajectories graze, since events are checked at step ends.
         dt0: initial step (dimensionless time); None lets the controller choose (a
             ``diffrax.ConstantStepSize`` controller needs it).
-        max_steps: step budget per event segment.
+        max_steps: step budget per event segment (diffrax path); the fast kernel, which
+            has no segments, allows what the diffrax path allows in all:
+            ``max_steps * (max_events + 1)`` for ``metrics``, ``max_steps * (n + 1)`` for
+            ``solve_exact`` with n outputs.
         adjoint: a diffrax adjoint (default, None:
             ``diffrax.RecursiveCheckpointAdjoint(checkpoints=16)``); ``diffrax.ForwardMode()``
             for ``jax.jacfwd``.
@@ -61,8 +67,18 @@ class SolverOptions:
             ``options=dict(lower, upper)``. An unbracketed one (``optx.Newton``) can fail
             to converge near an extremum of a condition, and fails that solve.
         equations: ``"full"`` (with the 1 + r terms) or ``"reduced"`` (r dropped against 1).
-        max_events: extrema (peaks, apsides) that ``metrics`` follows (``metrics`` only).
+        max_events: extrema (peaks, apsides) that ``metrics`` follows on the diffrax path
+            (``metrics`` only; the fast kernel follows every extremum).
         stop_at_apex: end ``metrics`` at the first apex after a periapsis (``metrics`` only).
+        kernel: ``"auto"`` (default), ``"fast"`` or ``"diffrax"``: which integrator runs
+            ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``). ``"fast"`` is
+            :mod:`jaxentry.solvers._kernel`: one Tsit5 integration per flight in one
+            loop, the events found after it on the dense output (no restart per event);
+            it needs the default solver (``Tsit5``), controller and root finder and a
+            ``RecursiveCheckpointAdjoint`` or ``ForwardMode`` adjoint. ``"diffrax"`` is
+            the general path (any diffrax solver, controller, adjoint, root finder), a
+            ``diffeqsolve`` per event segment. ``"auto"`` takes the fast kernel whenever
+            the options allow it.
     """
 
     solver: diffrax.AbstractSolver = dataclasses.field(default_factory=diffrax.Tsit5)
@@ -77,6 +93,7 @@ class SolverOptions:
     equations: str = "full"
     max_events: int = 8
     stop_at_apex: bool = False
+    kernel: str = "auto"
 
     def __post_init__(self):
         if self.adjoint is None:
@@ -102,6 +119,34 @@ class SolverOptions:
             raise ValueError(f"dtmax must be > 0 (dimensionless time); got {self.dtmax}")
         if self.dt0 is not None and not self.dt0 > 0:
             raise ValueError(f"dt0 must be > 0 (dimensionless time); got {self.dt0}")
+        if self.kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}; got {self.kernel!r}")
+        if self.kernel == "fast" and self.fast_kernel_blockers():
+            raise ValueError(
+                "kernel='fast' cannot run these options: "
+                + "; ".join(self.fast_kernel_blockers())
+                + " (use kernel='auto' or 'diffrax')"
+            )
+
+    def fast_kernel_blockers(self) -> list[str]:
+        """Why the fast kernel cannot run these options (empty: it can)."""
+        out = []
+        if type(self.solver) is not diffrax.Tsit5:
+            out.append(f"solver={type(self.solver).__name__} (the fast kernel is Tsit5)")
+        if self.stepsize_controller is not None:
+            out.append("a stepsize_controller is given (the fast kernel has its own)")
+        if self.root_finder is not None:
+            out.append("a root_finder is given (the fast kernel finds events its own way)")
+        if not isinstance(self.adjoint, (diffrax.RecursiveCheckpointAdjoint, diffrax.ForwardMode)):
+            out.append(f"adjoint={type(self.adjoint).__name__}")
+        return out
+
+    @property
+    def use_fast_kernel(self) -> bool:
+        """Whether ``metrics`` runs on the fast kernel with these options."""
+        if self.kernel == "diffrax":
+            return False
+        return not self.fast_kernel_blockers()
 
     def controller(self) -> diffrax.AbstractStepSizeController:
         """The step-size controller every segment of the solve uses."""

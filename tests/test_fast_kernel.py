@@ -1,0 +1,350 @@
+"""The fast kernel (one Tsit5 integration per flight, events found after it) against the
+diffrax path (a ``diffeqsolve`` per event segment), which stays as the reference:
+
+* ``metrics`` on random entry states (hypothesis), skip-outs and floor hits included:
+  same statuses and outcomes, every float to 1e-9 relative (altitudes near 0 to 1 mm);
+* ``solve_exact`` outputs on the paper's cases and on random states, to 1e-9 relative;
+* forward- and reverse-mode gradients of both within 1e-5 of central differences;
+* corridor bounds unchanged to 1e-7 deg;
+* the options: which kernel runs, and a clear error where the fast one cannot.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import jaxentry as je
+from jaxentry import aero
+
+EARTH = je.planets.EARTH
+FAST, DIFFRAX = je.SolverOptions(kernel="fast"), je.SolverOptions(kernel="diffrax")
+#: Metrics floats compared, with the absolute floor of their comparison (SI), far below
+#: anything physical but above what atol = 1e-12 on a dimensionless state allows (a heat
+#: load that small is dominated by atol: 1e-12 of w is ~1e-4 J/m^2).
+FIELDS = {
+    "peak_load_factor": 1e-10,
+    "peak_load_altitude": 1e-2,
+    "peak_load_speed": 1e-5,
+    "peak_load_time": 1e-6,
+    "peak_heat_rate": 1e-3,
+    "peak_heat_rate_altitude": 1e-2,
+    "peak_heat_rate_speed": 1e-5,
+    "peak_heat_rate_time": 1e-6,
+    "heat_load": 0.1,
+    "min_altitude": 1e-2,
+    "downrange": 1e-2,
+    "time_of_flight": 1e-6,
+    "final_altitude": 1e-2,
+    "final_speed": 1e-5,
+    "final_flight_path_angle": 1e-10,
+    "capture_margin": 1e-2,
+}
+#: Fields of the extrema, which the diffrax path follows only up to max_events (the
+#: fast kernel follows all): compared where the diffrax path was complete.
+EXTREMA = (
+    "n_skips",
+    "outcome",
+    "peak_load_factor",
+    "peak_heat_rate",
+    "min_altitude",
+    "capture_margin",
+)
+# both at rtol 1e-11 so that each is well inside the 1e-9 they are compared at
+FAST_M = FAST.replace(rtol=1e-11, atol=1e-13)
+DIFFRAX_M = DIFFRAX.replace(rtol=1e-11, atol=1e-13, max_events=32)
+# The diffrax path misses a peak when two extremum events fall in the same step: diffrax
+# keeps only the first-listed event that fired, so a heat-rate peak just before a load
+# peak in that step is never found, and the heat rate is read at the load peak instead
+# (low by up to ~3e-4 here). The fast kernel finds both; its peaks match an independent
+# scipy solve to 1e-8 (test_peaks_the_diffrax_path_misses, and tests/test_metrics.py).
+# So the peaks are compared one-sided: the fast kernel's global peak is at least the
+# diffrax path's (a value on the same trajectory), and within 1e-3 of it.
+PEAK_VALUES = ("peak_load_factor", "peak_heat_rate")
+PEAK_PLACES = (
+    "peak_load_altitude",
+    "peak_load_speed",
+    "peak_load_time",
+    "peak_heat_rate_altitude",
+    "peak_heat_rate_speed",
+    "peak_heat_rate_time",
+)
+
+
+def _vehicle(ld, beta):
+    return je.Vehicle.from_ballistic_coefficient(beta, aero.Constant(ld, 1.0), nose_radius=0.5)
+
+
+@jax.jit
+def _both(h, v, g, ld, beta):
+    def one(h, v, g, ld, beta, opts):
+        return je.metrics(EARTH, _vehicle(ld, beta), je.EntryState(h, v, g), options=opts)
+
+    fast = jax.vmap(lambda *a: one(*a, FAST_M))(h, v, g, ld, beta)
+    ref = jax.vmap(lambda *a: one(*a, DIFFRAX_M))(h, v, g, ld, beta)
+    return fast, ref
+
+
+def _assert_metrics_agree(fast, ref, rtol=1e-9):
+    np.testing.assert_array_equal(fast.status, ref.status)
+    done = np.asarray(ref.complete) | ~np.asarray(ref.ok)
+    assert np.all(np.asarray(fast.complete) == np.asarray(ref.ok))
+    np.testing.assert_array_equal(np.asarray(fast.outcome)[done], np.asarray(ref.outcome)[done])
+    np.testing.assert_array_equal(np.asarray(fast.n_skips)[done], np.asarray(ref.n_skips)[done])
+    # where the diffrax path missed a peak, its place is elsewhere: compare the rest
+    exact = done.copy()
+    for name in PEAK_VALUES:
+        a, b = np.asarray(getattr(fast, name)), np.asarray(getattr(ref, name))
+        ok = ~np.isnan(b) & done
+        assert np.all(a[ok] >= b[ok] * (1 - rtol) - FIELDS[name]), name
+        np.testing.assert_allclose(a[ok], b[ok], rtol=1e-3, err_msg=name)
+        exact &= ~ok | np.isclose(a, b, rtol=rtol, atol=FIELDS[name])
+    for name, floor in FIELDS.items():
+        a, b = np.asarray(getattr(fast, name)), np.asarray(getattr(ref, name))
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
+        ok = ~np.isnan(b) & (exact if name in PEAK_PLACES + PEAK_VALUES else True)
+        ok &= done if name in EXTREMA else True
+        np.testing.assert_allclose(a[ok], b[ok], rtol=rtol, atol=floor, err_msg=name)
+
+
+_BATCH = 8
+_entries = st.tuples(
+    st.lists(st.floats(60e3, 200e3), min_size=_BATCH, max_size=_BATCH),
+    st.lists(st.floats(2e3, 12e3), min_size=_BATCH, max_size=_BATCH),
+    st.lists(st.floats(-15.0, 2.0), min_size=_BATCH, max_size=_BATCH),
+    st.lists(st.floats(-1.0, 1.0), min_size=_BATCH, max_size=_BATCH),
+    st.lists(st.floats(30.0, 1000.0), min_size=_BATCH, max_size=_BATCH),
+)
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=6,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(_entries)
+def test_metrics_agree_with_the_diffrax_path_on_random_entries(batch):
+    h, v, g, ld, beta = (jnp.asarray(x) for x in batch)
+    fast, ref = _both(h, v, jnp.deg2rad(g), ld, beta)
+    _assert_metrics_agree(fast, ref)
+
+
+def test_metrics_agree_on_captures_skip_outs_and_floor_hits():
+    # steep ballistic (floor), lifting captures, a shallow lifting skip-out, a climb at
+    # entry, a lift-down dive
+    h = jnp.array([120e3, 120e3, 120e3, 120e3, 120e3, 100e3])
+    v = jnp.array([7800.0, 7800.0, 7800.0, 11000.0, 7800.0, 7000.0])
+    g = jnp.deg2rad(jnp.array([-8.0, -1.5, -3.0, -4.0, 1.0, -2.0]))
+    ld = jnp.array([0.0, 0.3, 0.3, 0.4, 0.3, -0.5])
+    beta = jnp.array([300.0, 100.0, 100.0, 100.0, 100.0, 200.0])
+    fast, ref = _both(h, v, g, ld, beta)
+    statuses = set(np.asarray(ref.status).tolist())
+    assert je.Status.HIT_FLOOR in statuses and je.Status.SKIPPED_OUT in statuses
+    _assert_metrics_agree(fast, ref)
+
+
+@pytest.mark.parametrize(
+    "h, v, g, ld, beta",
+    [
+        (120e3, 11000.0, -4.0, 0.4, 100.0),  # a lifting skip-out
+        (199989.0, 7825.0, -1.0, 0.0, 30.0),  # a long ballistic skip-out
+    ],
+)
+def test_peaks_the_diffrax_path_misses(h, v, g, ld, beta):
+    from test_metrics import _reference
+
+    veh = _vehicle(ld, beta)
+    e = je.EntryState.from_degrees(h, v, g)
+    fast = je.metrics(EARTH, veh, e, options=FAST)
+    old = je.metrics(EARTH, veh, e, options=DIFFRAX)
+    assert int(fast.status) == int(old.status) == je.Status.SKIPPED_OUT
+    am = float(veh.area_over_mass)
+    _, load, qdot, peak = _reference(
+        EARTH, am, ld, 1.0, 0.5, h, v, g, t_end=float(fast.time_of_flight)
+    )
+    t_q, q_pk = peak(qdot)
+    t_n, n_pk = peak(load)
+    np.testing.assert_allclose(float(fast.peak_heat_rate), q_pk, rtol=1e-8)
+    np.testing.assert_allclose(float(fast.peak_heat_rate_time), t_q, rtol=1e-7)
+    np.testing.assert_allclose(float(fast.peak_load_factor), n_pk, rtol=1e-8)
+    np.testing.assert_allclose(float(fast.peak_load_time), t_n, rtol=1e-7)
+    # the diffrax path missed the heat-rate peak: it read the heat rate at the load peak
+    assert float(old.peak_heat_rate) < q_pk * (1 - 1e-7)
+    np.testing.assert_allclose(float(old.peak_heat_rate_time), t_n, rtol=1e-7)
+
+
+def test_bad_element_in_a_batch_is_isolated():
+    h = jnp.array([120e3, -5.0, 120e3])  # the second is below the floor: invalid
+    v = jnp.array([7800.0, 7800.0, 7800.0])
+    g = jnp.deg2rad(jnp.array([-3.0, -3.0, -5.0]))
+    ld = jnp.array([0.3, 0.3, 0.0])
+    beta = jnp.array([100.0, 100.0, 300.0])
+    fast, ref = _both(h, v, g, ld, beta)
+    assert int(fast.status[1]) == je.Status.INVALID_INPUT
+    assert np.isnan(float(fast.peak_load_factor[1]))
+    _assert_metrics_agree(fast, ref)
+    one = je.metrics(
+        EARTH, _vehicle(0.3, 100.0), je.EntryState.from_degrees(120e3, 7800.0, -3),
+        options=FAST_M,
+    )  # fmt: skip
+    np.testing.assert_allclose(fast.peak_load_factor[0], one.peak_load_factor, rtol=1e-13)
+
+
+# -- solve_exact ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", [1, 2, 3, 4])
+def test_solve_exact_agrees_with_the_diffrax_path_on_the_paper_cases(case):
+    planet, vehicle, entry, alts = je.paper.case(case)
+    fast = je.solve_exact(planet, vehicle, entry, altitudes=alts, options=FAST)
+    ref = je.solve_exact(planet, vehicle, entry, altitudes=alts, options=DIFFRAX)
+    np.testing.assert_array_equal(fast.reached, ref.reached)
+    assert int(fast.status) == int(ref.status)
+    for name in ("speed", "flight_path_angle", "time", "downrange", "heat_integral"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=1e-9)
+    np.testing.assert_allclose(fast.altitude, alts, rtol=1e-12)
+    times = np.linspace(0.0, float(ref.final_time), 9)
+    fast = je.solve_exact(planet, vehicle, entry, times=times, dense=6, options=FAST)
+    ref = je.solve_exact(planet, vehicle, entry, times=times, dense=6, options=DIFFRAX)
+    np.testing.assert_array_equal(fast.reached, ref.reached)
+    for name in ("altitude", "speed", "flight_path_angle", "downrange"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), rtol=1e-9)
+
+
+@jax.jit
+def _exact_both(g, ld, v):
+    alts = jnp.array([100e3, 80e3, 60e3, 40e3, 30e3])
+
+    def one(g, ld, v, opts):
+        e = je.EntryState(jnp.asarray(120e3), v, g)
+        return je.solve_exact(EARTH, _vehicle(ld, 150.0), e, altitudes=alts, options=opts)
+
+    return (
+        jax.vmap(lambda *a: one(*a, FAST))(g, ld, v),
+        jax.vmap(lambda *a: one(*a, DIFFRAX))(g, ld, v),
+    )
+
+
+def test_solve_exact_agrees_on_random_states_with_skip_outs():
+    rng = np.random.default_rng(7)
+    g = jnp.deg2rad(jnp.asarray(rng.uniform(-8.0, -0.5, 32)))
+    ld = jnp.asarray(rng.uniform(-0.5, 0.8, 32))
+    v = jnp.asarray(rng.uniform(6000.0, 11000.0, 32))
+    # and three that skip out
+    g = g.at[:3].set(jnp.deg2rad(jnp.array([-0.5, -1.0, -0.8])))
+    ld = ld.at[:3].set(jnp.array([1.0, 1.0, 0.9]))
+    v = v.at[:3].set(11000.0)
+    fast, ref = _exact_both(g, ld, v)
+    np.testing.assert_array_equal(fast.status, ref.status)
+    np.testing.assert_array_equal(fast.reached, ref.reached)
+    assert je.Status.SKIPPED_OUT in set(np.asarray(ref.status).tolist())
+    for name in ("speed", "flight_path_angle", "time", "downrange", "final_time"):
+        a, b = np.asarray(getattr(fast, name)), np.asarray(getattr(ref, name))
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, equal_nan=True)
+
+
+# -- gradients -----------------------------------------------------------------------------
+
+
+def _metric_loss(p, adjoint):
+    gamma, ld = p
+    e = je.EntryState(jnp.asarray(120e3), jnp.asarray(7800.0), gamma)
+    opts = je.SolverOptions(kernel="fast", adjoint=adjoint, rtol=1e-12, atol=1e-14)
+    m = je.metrics(EARTH, _vehicle(ld, 100.0), e, options=opts)
+    return jnp.stack(
+        [m.peak_load_factor, m.heat_load / 1e8, m.downrange / 1e6, m.peak_heat_rate / 1e6]
+    )
+
+
+def _central(f, p, steps):
+    cols = []
+    for i, s in enumerate(steps):
+        e = jnp.zeros_like(p).at[i].set(s)
+        cols.append((f(p + e) - f(p - e)) / (2 * s))
+    return jnp.stack(cols, axis=1)
+
+
+@pytest.mark.slow
+def test_metrics_gradients_of_the_fast_path_match_central_differences():
+    p = jnp.array([np.deg2rad(-4.0), 0.3])
+    fd = _central(lambda q: _metric_loss(q, None), p, [1e-6, 1e-6])
+    rev = jax.jacrev(lambda q: _metric_loss(q, None))(p)
+    fwd = jax.jacfwd(lambda q: _metric_loss(q, diffrax.ForwardMode()))(p)
+    scale = np.abs(np.asarray(fd)).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(rev / scale, fd / scale, atol=1e-5)
+    np.testing.assert_allclose(fwd / scale, fd / scale, atol=1e-5)
+
+
+def _exact_loss(p, adjoint):
+    gamma, ld = p
+    e = je.EntryState(jnp.asarray(120e3), jnp.asarray(7800.0), gamma)
+    opts = je.SolverOptions(kernel="fast", adjoint=adjoint, rtol=1e-12, atol=1e-14)
+    tr = je.solve_exact(
+        EARTH, _vehicle(ld, 100.0), e, altitudes=jnp.array([80e3, 60e3, 40e3]), options=opts
+    )
+    return jnp.concatenate([tr.speed / 7800.0, tr.flight_path_angle, tr.time / 100.0])
+
+
+@pytest.mark.slow
+def test_solve_exact_gradients_of_the_fast_path_match_central_differences():
+    p = jnp.array([np.deg2rad(-4.0), 0.3])
+    fd = _central(lambda q: _exact_loss(q, None), p, [1e-6, 1e-6])
+    rev = jax.jacrev(lambda q: _exact_loss(q, None))(p)
+    fwd = jax.jacfwd(lambda q: _exact_loss(q, diffrax.ForwardMode()))(p)
+    scale = np.abs(np.asarray(fd)).max(axis=1, keepdims=True)
+    np.testing.assert_allclose(rev / scale, fd / scale, atol=1e-5)
+    np.testing.assert_allclose(fwd / scale, fd / scale, atol=1e-5)
+
+
+# -- corridors -----------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_corridor_bounds_are_unchanged_to_1e_7_deg():
+    speeds = jnp.array([7800.0, 9000.0, 11000.0])
+    veh = _vehicle(jnp.array([0.3, 0.2, 0.4]), jnp.array([100.0, 300.0, 150.0]))
+
+    def bounds(opts):
+        c = je.corridor(
+            EARTH, veh, 120e3, speeds, limit_value=8.0, tol_deg=1e-8,
+            in_axes=(None, 0, None, 0), options=opts,
+        )  # fmt: skip
+        return c
+
+    fast, ref = bounds(FAST), bounds(DIFFRAX)
+    for name in ("overshoot_status", "undershoot_status"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
+    for name in ("overshoot", "undershoot"):
+        a = np.rad2deg(np.asarray(getattr(fast, name)))
+        b = np.rad2deg(np.asarray(getattr(ref, name)))
+        np.testing.assert_allclose(a, b, atol=1e-7, equal_nan=True)
+
+
+# -- options -------------------------------------------------------------------------------
+
+
+def test_kernel_choice_and_errors():
+    assert je.SolverOptions().use_fast_kernel
+    assert je.SolverOptions(adjoint=diffrax.ForwardMode()).use_fast_kernel
+    assert not je.SolverOptions(kernel="diffrax").use_fast_kernel
+    assert not je.SolverOptions(solver=diffrax.Dopri5()).use_fast_kernel
+    assert not je.SolverOptions(root_finder=optx.Bisection(rtol=1e-9, atol=1e-9)).use_fast_kernel
+    with pytest.raises(ValueError, match="kernel='fast'.*solver=Dopri5"):
+        je.SolverOptions(kernel="fast", solver=diffrax.Dopri5())
+    with pytest.raises(ValueError, match="kernel must be one of"):
+        je.SolverOptions(kernel="numba")
+    # the keyword form reaches the options
+    m = je.metrics(
+        EARTH, _vehicle(0.0, 300.0), je.EntryState.from_degrees(120e3, 7800.0, -8.0),
+        kernel="diffrax",
+    )  # fmt: skip
+    assert int(m.status) == je.Status.HIT_FLOOR
