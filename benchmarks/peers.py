@@ -24,6 +24,7 @@ Writes benchmarks/results/peers.json and peers.md.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import jax
@@ -121,6 +122,8 @@ def heyoka_solvers(c, rtol):
         return out
 
     def batch(gammas):
+        # a terminal event stops its lane's propagation call, and the next call carries
+        # every lane on: record each lane at its first terminal event
         n = len(gammas) // nb * nb
         out = np.empty(n)
         for i in range(0, n, nb):
@@ -128,8 +131,15 @@ def heyoka_solvers(c, rtol):
             tb.state[0, :] = c["r_e"]
             tb.state[1, :] = c["v_e"]
             tb.state[2, :] = gammas[i : i + nb]
-            tb.propagate_until(20.0)
-            out[i : i + nb] = tb.state[1]
+            done = np.zeros(nb, bool)
+            while not done.all():
+                tb.propagate_until(20.0)
+                for j, res in enumerate(tb.propagate_res):
+                    code = int(res[0])
+                    hit = (-1000 < code < 0) or tb.time[j] >= 20.0
+                    if hit and not done[j]:
+                        done[j] = True
+                        out[i + j] = tb.state[1, j]
         return out
 
     return scalar, batch, hy.__version__
@@ -200,6 +210,7 @@ def main() -> None:
     ap.add_argument("--subset", type=int, default=200)
     ap.add_argument("--batch-size", type=int, default=256)
     ap.add_argument("--rtols", default="1e-8,1e-10")
+    ap.add_argument("--name", default="peers", help="results file name (e.g. for XLA_FLAGS runs)")
     args = ap.parse_args()
     planet, vehicle, entry, h_low, c = _problem()
     angles = -jnp.deg2rad(jnp.linspace(3.0, 8.0, args.n))
@@ -207,7 +218,9 @@ def main() -> None:
     sub = np.asarray(angles)[idx]
     ref = scipy_solve(c, sub, 1e-12, 1e-14)
     vc = float(planet.circular_speed)
-    rows, payload = [], {"benchmark": "peers", "n": args.n, "subset": args.subset}
+    payload = {"benchmark": "peers", "n": args.n, "subset": args.subset}
+    payload["xla_flags"] = os.environ.get("XLA_FLAGS", "")
+    rows = []
     for rtol in (float(x) for x in args.rtols.split(",")):
         atol = rtol / 100
         res = {}
@@ -258,17 +271,18 @@ def main() -> None:
                 rows.append((f"{rtol:g}", k, r["us"], r.get("max_rel_diff", float("nan"))))
         print(f"rtol {rtol:g}:", {k: round(v["us"], 2) for k, v in res.items() if k != "ratios"})
         print("  ratios", {k: round(v, 2) for k, v in res["ratios"].items()})
-    path = write("peers", payload)
+    path = write(args.name, payload)
     md = [
         "# Peers: paper case 1, N entry angles to Table 1's lowest altitude",
         "",
-        f"`python benchmarks/peers.py --n {args.n}` (2 shared CPU cores; wall time).",
+        f"`python benchmarks/peers.py --n {args.n}` (2 CPU cores; wall time;"
+        f" XLA_FLAGS={payload['xla_flags'] or '(none)'}).",
         "",
         "| rtol | method | us / trajectory | max rel. diff. vs scipy 1e-12 |",
         "|---|---|---|---|",
     ]
     md += [f"| {a} | {b} | {c_:.2f} | {d:.1e} |" for a, b, c_, d in rows]
-    (RESULTS / "peers.md").write_text("\n".join(md) + "\n")
+    (RESULTS / f"{args.name}.md").write_text("\n".join(md) + "\n")
     print(f"written to {path}")
 
 

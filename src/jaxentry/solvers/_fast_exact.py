@@ -18,7 +18,7 @@ from jaxtyping import Array
 from ..core._status import RUNNING, Status
 from ..equations._dynamics import time_vector_field
 from ..equations._problem import EntryProblem
-from ._kernel import Step, crossing, earliest_crossing, empty_anchor, integrate, interpolate
+from ._kernel import Step, crossing, empty_anchor, event_crossing, integrate, interpolate, loop_kind
 from ._kernel import rebuild as _rebuild
 from ._options import SolverOptions, working_eps
 
@@ -75,7 +75,7 @@ def fast_outputs(
         event = jnp.where(r_floor >= y1[0], Status.HIT_FLOOR, event)
         return (reached, anchors), event
 
-    forward = type(opts.adjoint).__name__ == "ForwardMode"
+    kind, checkpoints = loop_kind(opts.adjoint, n + 1)
     status0 = jnp.where(reached0[-1] & (status0 == RUNNING), Status.REACHED, status0)
     t_end, y_end, status, last_anchor, (reached, anchors), _ = integrate(
         vf,
@@ -91,8 +91,8 @@ def fast_outputs(
         dtmax=opts.dtmax,
         dt0=opts.dt0,
         max_steps=opts.max_steps * (n + 1),
-        kind="lax" if forward else "checkpointed",
-        checkpoints=None if forward else getattr(opts.adjoint, "checkpoints", None),
+        kind=kind,
+        checkpoints=checkpoints,
     )
     # outputs, each on its own step's dense output
     steps = jax.vmap(lambda a: _rebuild(vf, a))(anchors)
@@ -116,7 +116,7 @@ def fast_outputs(
     t_out = jnp.where(reached0, 0.0, t_out)
     y_out = jnp.where(reached0[:, None], y0, y_out)
 
-    # the end: the earliest terminal event (or the last target) inside the last step
+    # the end: the terminal event (or the last target) inside the last step
     last = _rebuild(vf, last_anchor)
     y1 = last.y1
     terminal = jnp.isin(status, jnp.asarray(_TERMINAL + (Status.REACHED,)))
@@ -130,7 +130,7 @@ def fast_outputs(
         (Status.MIN_SPEED, y1[1] <= v_min, lambda th, s: interpolate(s, th)[1] - v_min),
     )
     events = tuple((st, terminal & f, g) for st, f, g in events)
-    theta_end, end_status = earliest_crossing(last, status, events)
+    theta_end, end_status = event_crossing(last, status, events)
     t_cut = last.t0 + theta_end * last.h
     # an output reached in the last step after the flight's end is not reached
     late = (anchors.t0 == last.t0) & (t_out > t_cut) & jnp.isin(end_status, jnp.asarray(_TERMINAL))

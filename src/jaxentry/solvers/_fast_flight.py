@@ -36,10 +36,11 @@ from ._kernel import (
     Anchor,
     Step,
     crossing,
-    earliest_crossing,
     empty_anchor,
+    event_crossing,
     integrate,
     interpolate,
+    loop_kind,
     rebuild,
 )
 from ._limits import ResolvedLimits
@@ -177,8 +178,7 @@ def fly_fast(
         return watch, event
 
     status0 = jnp.where(ok, RUNNING, Status.INVALID_INPUT)
-    adjoint = opts.adjoint
-    forward = type(adjoint).__name__ == "ForwardMode"
+    kind, checkpoints = loop_kind(opts.adjoint, opts.max_events + 1)
     t_end, y_end, status, last_anchor, w, _ = integrate(
         vf,
         0.0,
@@ -193,10 +193,10 @@ def fly_fast(
         dtmax=opts.dtmax,
         dt0=opts.dt0,
         max_steps=opts.max_steps * (opts.max_events + 1),
-        kind="lax" if forward else "checkpointed",
-        checkpoints=None if forward else getattr(adjoint, "checkpoints", None),
+        kind=kind,
+        checkpoints=checkpoints,
     )
-    # -- the end: the earliest terminal crossing inside the last step ----------------------
+    # -- the end: the terminal crossing inside the last step --------------------------------
     last = rebuild(vf, last_anchor)
     theta_end, status = _end_crossing(last, status, w.stop, r_floor, r_exit, v_min)
     ended = jnp.isin(status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)))
@@ -278,7 +278,7 @@ def _extremum(vf, best: _Best, g, hi, value_fn):
 
 
 def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
-    """theta of the earliest terminal crossing in the last step, and its status."""
+    """theta of the terminal crossing in the last step (first listed wins), and its status."""
     y1 = last.y1
     running_end = jnp.isin(
         status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED))
@@ -295,4 +295,4 @@ def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
         (Status.TIME_LIMIT, stopped, lambda th, s: interpolate(s, th)[2]),
     )
     events = tuple((st, running_end & f, g) for st, f, g in events)
-    return earliest_crossing(last, status, events)
+    return event_crossing(last, status, events)

@@ -33,7 +33,7 @@ from jaxtyping import Array, Float
 
 from ..core._status import RUNNING, Status
 
-__all__ = ["Anchor", "Step", "integrate", "interpolate", "rebuild", "crossing"]
+__all__ = ["Anchor", "Step", "integrate", "interpolate", "rebuild", "crossing", "loop_kind"]
 
 SAFETY, FACTOR_MIN, FACTOR_MAX, ERROR_ORDER = 0.9, 0.2, 10.0, 6.0
 
@@ -294,6 +294,17 @@ def integrate(
     return out.t, out.y, out.status, out.last, out.watch, out.n
 
 
+def loop_kind(adjoint, segments: int) -> tuple[str, int | None]:
+    """The while-loop kind and checkpoints for a diffrax adjoint, on a kernel that does in
+    one loop what the diffrax path does in ``segments`` solves: ``ForwardMode`` is a plain
+    ``lax`` loop; a ``RecursiveCheckpointAdjoint`` with c checkpoints per solve is a
+    checkpointed loop with c * segments in all (None stays None: equinox's choice)."""
+    if type(adjoint).__name__ == "ForwardMode":
+        return "lax", None
+    c = getattr(adjoint, "checkpoints", None)
+    return "checkpointed", None if c is None else c * segments
+
+
 def crossing(g: Callable, data: Any, lo, hi, iterations: int = 24):
     """The root of ``theta -> g(theta, data)`` in [lo, hi], differentiable in ``data``.
 
@@ -340,17 +351,24 @@ def crossing(g: Callable, data: Any, lo, hi, iterations: int = 24):
     return jnp.where(safe, newton - jax.lax.stop_gradient(newton - root), root)
 
 
-def earliest_crossing(step: Step, status, events):
-    """The earliest of the terminal events that fired in ``step``: (theta, status).
+def event_crossing(step: Step, status, events):
+    """Where in ``step`` the terminal event that ended the flight happened: (theta, status).
 
     ``events`` is a sequence of ``(status_code, fired, g)`` with ``g(theta, step)`` the
-    event's condition; the earliest root among those that fired wins, the earlier-listed
-    on a tie. With none fired, theta is 1 (the step's end) and ``status`` is kept.
+    event's condition, in priority order: the first listed that fired ends the flight (as
+    in diffrax, which keeps the first-listed event of a step), so one root find serves
+    whichever it is. With none fired, theta is 1 (the step's end) and ``status`` is kept.
     """
-    theta, code = jnp.ones_like(step.h), jnp.asarray(status)
-    for st, fired, g in events[::-1]:
-        th = crossing(g, step, jnp.zeros_like(step.h), jnp.ones_like(step.h))
-        earlier = fired & (th <= theta)
-        theta = jnp.where(earlier, th, theta)
-        code = jnp.where(earlier, st, code)
-    return theta, code
+    code, which = jnp.asarray(status), jnp.asarray(-1)
+    for i, (st, fired, _) in reversed(list(enumerate(events))):
+        code = jnp.where(fired, st, code)
+        which = jnp.where(fired, i, which)
+
+    def g(theta, s):
+        value = jnp.ones_like(theta)
+        for i, (_, _, gi) in enumerate(events):
+            value = jnp.where(which == i, gi(theta, s), value)
+        return value
+
+    theta = crossing(g, step, jnp.zeros_like(step.h), jnp.ones_like(step.h))
+    return jnp.where(which >= 0, theta, jnp.ones_like(theta)), code

@@ -57,8 +57,9 @@ class SolverOptions:
             ``max_steps * (max_events + 1)`` for ``metrics``, ``max_steps * (n + 1)`` for
             ``solve_exact`` with n outputs.
         adjoint: a diffrax adjoint (default, None:
-            ``diffrax.RecursiveCheckpointAdjoint(checkpoints=16)``); ``diffrax.ForwardMode()``
-            for ``jax.jacfwd``.
+            ``diffrax.RecursiveCheckpointAdjoint(checkpoints=16)``, 16 per event segment;
+            the fast kernel's one loop gets 16 per segment the diffrax path would solve);
+            ``diffrax.ForwardMode()`` for ``jax.jacfwd``.
         root_finder: an optimistix root finder for every event's crossing time (default,
             None: the bracketing :class:`jaxentry.solvers._rootfind.Chandrupatla`, which
             always converges inside the step, at the solve's own tolerance). Any one

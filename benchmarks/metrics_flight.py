@@ -1,0 +1,61 @@
+"""The metrics flight on both kernels: a batch of lifting entries to the ground.
+
+2,000 entry angles -6..-1 deg at 120 km, 7.8 km/s, L/D 0.3, beta 100 kg/m^2, every peak,
+apsis and terminal event of the flight (``metrics``), vmapped in one call, rtol 1e-10. The
+diffrax path restarts a ``diffeqsolve`` at each extremum; the fast kernel integrates once.
+Reports microseconds per trajectory (warm), compile time, and the largest relative
+difference of the peak load factor between the two.
+
+    python benchmarks/metrics_flight.py [--n 2000]
+
+Writes benchmarks/results/metrics_flight.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from _common import timed, write
+
+import jaxentry as je
+from jaxentry import aero
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--n", type=int, default=2000)
+    args = ap.parse_args()
+    earth = je.planets.EARTH
+    veh = je.Vehicle.from_ballistic_coefficient(100.0, aero.Constant(0.3, 1.0), nose_radius=0.5)
+    gammas = jnp.deg2rad(jnp.linspace(-6.0, -1.0, args.n))
+    out, peaks = {"benchmark": "metrics_flight", "n": args.n}, {}
+    for kernel in ("fast", "diffrax"):
+        opts = je.SolverOptions(kernel=kernel)
+
+        def one(g, opts=opts):
+            e = je.EntryState(jnp.asarray(120e3), jnp.asarray(7800.0), g)
+            return je.metrics(earth, veh, e, options=opts).peak_load_factor
+
+        f = jax.jit(jax.vmap(one))
+        t0 = time.perf_counter()
+        compiled = f.lower(gammas).compile()
+        compile_s = time.perf_counter() - t0
+        peaks[kernel], s = timed(compiled, gammas, repeat=2)
+        out[kernel] = {"us_per_trajectory": s / args.n * 1e6, "compile_s": compile_s}
+    out["diffrax_over_fast"] = (
+        out["diffrax"]["us_per_trajectory"] / out["fast"]["us_per_trajectory"]
+    )
+    out["max_rel_peak_load_difference"] = float(
+        np.max(np.abs(np.asarray(peaks["fast"]) / np.asarray(peaks["diffrax"]) - 1))
+    )
+    for k, v in out.items():
+        print(f"{k:30s} {v}")
+    print(f"written to {write('metrics_flight', out)}")
+
+
+if __name__ == "__main__":
+    main()
