@@ -36,7 +36,9 @@ EARTH = je.planets.EARTH
 SEED = 20250105
 N, BATCH, CHUNKS = 192, 16, 2
 FIRST = 384  # first-pass budget of the tests: ~4 % of the batch needs more
-OPTS = dict(rtol=1e-8, atol=1e-10, max_steps=2048, max_events=4)
+# on the diffrax path, whose per-segment budget these settings are tuned for (the fast
+# kernel's whole-flight budget, max_steps * (max_events + 1), lets the extremes finish)
+OPTS = dict(rtol=1e-8, atol=1e-10, max_steps=2048, max_events=4, kernel="diffrax")
 MAX_TIME = 3000.0
 MC_FIRST = 256  # the Monte Carlo's first-pass budget
 # extremes that take many steps or fail: (speed [m/s], area over mass [m^2/kg], altitude

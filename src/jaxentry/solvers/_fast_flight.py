@@ -81,6 +81,8 @@ class _Best(NamedTuple):
     anchor: Anchor
 
     def offer(self, found, score, step: Step) -> _Best:
+        # the score only ranks candidates: no derivative (its sqrt has none at 0)
+        score = jax.lax.stop_gradient(score)
         take = found & (score > self.score)
         return _Best(
             jnp.where(take, score, self.score),

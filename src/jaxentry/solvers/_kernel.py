@@ -225,6 +225,7 @@ def integrate(
     ``"checkpointed"`` (reverse mode, ``checkpoints`` as in
     ``diffrax.RecursiveCheckpointAdjoint``).
     """
+    t0 = jnp.asarray(t0, y0.dtype)
     f0 = vf(t0, y0)
     h_init = initial_step(vf, t0, y0, f0, rtol, atol) if dt0 is None else jnp.asarray(dt0)
     if dtmax is not None:

@@ -312,8 +312,15 @@ def _attach_fwd(perturbed, b, gamma, spec):
 def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     del residuals, perturbed
 
+    # the residual's derivative on the diffrax path: the fast kernel's reverse mode gives
+    # non-finite derivatives for some leaves of a capture margin stopped at an apex
+    # (open work); at the bound the two paths agree to ~1e-9
+    spec_d = _Spec(
+        spec.limit, spec.options.replace(kernel="diffrax"), spec.scan_points, spec.n_iter
+    )
+
     def f(gb):
-        return _residual(gb[0], gb[1], spec)[0]
+        return _residual(gb[0], gb[1], spec_d)[0]
 
     # a bound that was not found (NaN) gets a zero cotangent, not a NaN that would spread
     # through shared leaves of a batch
