@@ -31,7 +31,7 @@ def jax_map(n_speeds, n_ld):
     lds = np.linspace(0.1, 0.5, n_ld)
     v, ld = (a.ravel() for a in np.meshgrid(speeds, lds))
     veh = je.Vehicle.from_ballistic_coefficient(BETA, aero.Constant(jnp.asarray(ld), 1.0))
-    kw = dict(limit_value=N_MAX, tol_deg=TOL_DEG, in_axes=(None, 0, 0, 0), rtol=RTOL)
+    kw = dict(limit_value=N_MAX, tol_deg=TOL_DEG, in_axes=(None, 0, 0, 0), rtol=RTOL, kernel="fast")
     t0 = time.perf_counter()
     c = je.corridor(EARTH, veh, H_E, jnp.asarray(v), **kw)
     jax.block_until_ready(c)

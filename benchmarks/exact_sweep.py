@@ -45,7 +45,13 @@ def main() -> None:
     def one(gamma):
         state = je.EntryState(entry.altitude, entry.speed, gamma)
         return je.solve_exact(
-            planet, vehicle, state, altitudes=altitudes, rtol=args.rtol, atol=args.atol
+            planet,
+            vehicle,
+            state,
+            altitudes=altitudes,
+            rtol=args.rtol,
+            atol=args.atol,
+            kernel="fast",
         )
 
     sweep = jax.jit(lambda g: jax.lax.map(one, g, batch_size=args.batch_size))

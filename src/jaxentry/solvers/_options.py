@@ -71,7 +71,8 @@ class SolverOptions:
         max_events: extrema (peaks, apsides) that ``metrics`` follows on the diffrax path
             (``metrics`` only; the fast kernel follows every extremum).
         stop_at_apex: end ``metrics`` at the first apex after a periapsis (``metrics`` only).
-        kernel: ``"auto"`` (default), ``"fast"`` or ``"diffrax"``: which integrator runs
+        kernel: ``"diffrax"`` (default in this release), ``"fast"`` or ``"auto"``: which
+            integrator runs
             ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``). ``"fast"`` is
             :mod:`jaxentry.solvers._kernel`: one Tsit5 integration per flight in one
             loop, the events found after it on the dense output (no restart per event);
@@ -79,7 +80,8 @@ class SolverOptions:
             ``RecursiveCheckpointAdjoint`` or ``ForwardMode`` adjoint. ``"diffrax"`` is
             the general path (any diffrax solver, controller, adjoint, root finder), a
             ``diffeqsolve`` per event segment. ``"auto"`` takes the fast kernel whenever
-            the options allow it.
+            the options allow it. The fast kernel is opt-in until its open gaps close
+            (see the CHANGELOG).
     """
 
     solver: diffrax.AbstractSolver = dataclasses.field(default_factory=diffrax.Tsit5)
@@ -94,7 +96,7 @@ class SolverOptions:
     equations: str = "full"
     max_events: int = 8
     stop_at_apex: bool = False
-    kernel: str = "auto"
+    kernel: str = "diffrax"
 
     def __post_init__(self):
         if self.adjoint is None:
