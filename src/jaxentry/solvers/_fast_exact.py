@@ -18,6 +18,7 @@ from jaxtyping import Array
 from ..core._status import RUNNING, Status
 from ..equations._dynamics import time_vector_field
 from ..equations._problem import EntryProblem
+from ._fast_flight import terminal_events
 from ._kernel import Step, crossing, empty_anchor, event_crossing, integrate, interpolate, loop_kind
 from ._kernel import rebuild as _rebuild
 from ._options import SolverOptions, working_eps
@@ -118,17 +119,8 @@ def fast_outputs(
 
     # the end: the terminal event (or the last target) inside the last step
     last = _rebuild(vf, last_anchor)
-    y1 = last.y1
     terminal = jnp.isin(status, jnp.asarray(_TERMINAL + (Status.REACHED,)))
-    events = (
-        (Status.HIT_FLOOR, y1[0] <= r_floor, lambda th, s: interpolate(s, th)[0] - r_floor),
-        (
-            Status.SKIPPED_OUT,
-            (last.y0[0] <= r_exit) & (y1[0] > r_exit),
-            lambda th, s: interpolate(s, th)[0] - r_exit,
-        ),
-        (Status.MIN_SPEED, y1[1] <= v_min, lambda th, s: interpolate(s, th)[1] - v_min),
-    )
+    events = terminal_events(last, r_floor, r_exit, v_min)
     events = tuple((st, terminal & f, g) for st, f, g in events)
     theta_end, end_status = event_crossing(last, status, events)
     t_cut = last.t0 + theta_end * last.h

@@ -279,14 +279,12 @@ def _extremum(vf, best: _Best, g, hi, value_fn):
     return found, jnp.where(found, value_fn(t, y), -jnp.inf), t, y
 
 
-def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
-    """theta of the terminal crossing in the last step (first listed wins), and its status."""
+def terminal_events(last: Step, r_floor, r_exit, v_min):
+    """The shared terminal events of a last step, for :func:`._kernel.event_crossing`:
+    (status, fired at the step's end, condition) for the floor, the exit (upwards) and
+    the minimum speed, in that priority."""
     y1 = last.y1
-    running_end = jnp.isin(
-        status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED))
-    )
-    running_end |= stopped
-    events = (
+    return (
         (Status.HIT_FLOOR, y1[0] <= r_floor, lambda th, s: interpolate(s, th)[0] - r_floor),
         (
             Status.SKIPPED_OUT,
@@ -294,6 +292,16 @@ def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
             lambda th, s: interpolate(s, th)[0] - r_exit,
         ),
         (Status.MIN_SPEED, y1[1] <= v_min, lambda th, s: interpolate(s, th)[1] - v_min),
+    )
+
+
+def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
+    """theta of the terminal crossing in the last step (first listed wins), and its status."""
+    running_end = jnp.isin(
+        status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED))
+    )
+    running_end |= stopped
+    events = terminal_events(last, r_floor, r_exit, v_min) + (
         (Status.TIME_LIMIT, stopped, lambda th, s: interpolate(s, th)[2]),
     )
     events = tuple((st, running_end & f, g) for st, f, g in events)
