@@ -1,5 +1,7 @@
 """Bad input raises a ValueError naming the argument and its range, before compilation."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -82,3 +84,31 @@ def test_traced_bad_input_gives_a_status_not_an_exception():
     st = jax.jit(jax.vmap(one))(jnp.array([30e3, 0.0, jnp.nan]))
     expected = [je.Status.REACHED, je.Status.INVALID_INPUT, je.Status.INVALID_INPUT]
     assert list(np.asarray(st)) == expected
+
+
+VEH = je.Vehicle(area_over_mass=0.01, aero=je.aero.Constant(0.3, 1.2))
+
+
+def test_an_angle_in_degrees_given_as_radians_suggests_from_degrees():
+    entry = je.EntryState(120e3, 7500.0, -6.0)  # -6 "degrees" read as radians
+    with pytest.raises(ValueError, match=r"\[-1.5708, 1.5708\] rad; got -6.0.*from_degrees"):
+        je.metrics(je.planets.EARTH, VEH, entry)
+
+
+def test_forward_mode_of_the_default_adjoint_says_which_adjoint_to_pass():
+    def speed(g):
+        entry = je.EntryState(120e3, 7.5e3, g)
+        return je.solve_exact(je.planets.EARTH, VEH, entry, altitudes=jnp.array([60e3])).speed
+
+    with pytest.raises(TypeError, match=r"adjoint=diffrax.ForwardMode\(\)"):
+        jax.jacfwd(speed)(-0.1)
+
+
+def test_load_factor_in_the_planets_own_gravity():
+    fields = {f.name: np.array(0.0) for f in dataclasses.fields(je.Metrics)}
+    m = je.Metrics(**{**fields, "peak_load_factor": np.array(4.0)})
+    for planet, ratio in ((je.planets.MARS, 2.63), (je.planets.EARTH, 0.9986)):
+        g_local = float(planet.mu) / float(planet.radius) ** 2
+        expected = 4.0 * float(planet.standard_gravity) / g_local
+        assert float(m.peak_load_factor_in(planet)) == pytest.approx(expected, rel=1e-14)
+        assert expected / 4.0 == pytest.approx(ratio, rel=2e-3)

@@ -12,7 +12,10 @@ FORMATS = ("table", "csv", "json")
 
 
 def render(rows: Sequence[dict], fmt: str = "table", *, title: str | None = None) -> str:
-    """Render ``rows`` (dicts with the same keys) as ``table``, ``csv`` or ``json`` text."""
+    """Render ``rows`` (dicts with the same keys) as ``table``, ``csv`` or ``json`` text.
+
+    The table rounds for reading; CSV and JSON keep every float exactly.
+    """
     if fmt not in FORMATS:
         raise ValueError(f"format must be one of {FORMATS}; got {fmt!r}")
     if fmt == "json":
@@ -25,7 +28,7 @@ def render(rows: Sequence[dict], fmt: str = "table", *, title: str | None = None
         w = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
         w.writeheader()
         for r in rows:
-            w.writerow({k: _fmt(r[k]) for k in keys})
+            w.writerow({k: _exact(r[k]) for k in keys})
         return buf.getvalue()
     cells = [[_fmt(r[k]) for k in keys] for r in rows]
     widths = [max(len(k), *(len(c[i]) for c in cells)) for i, k in enumerate(keys)]
@@ -34,6 +37,13 @@ def render(rows: Sequence[dict], fmt: str = "table", *, title: str | None = None
     lines.append("  ".join("-" * w for w in widths))
     lines += ["  ".join(c.rjust(w) for c, w in zip(row, widths, strict=True)) for row in cells]
     return "\n".join(lines) + "\n"
+
+
+def _exact(v) -> str:
+    """CSV cells at full precision: ``repr`` of a float reads back to the same float."""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
 
 
 def _fmt(v) -> str:

@@ -41,6 +41,8 @@ class Rule(NamedTuple):
     lo_open: bool = False
     hi_open: bool = False
     unit: str = ""
+    #: appended to the error message: what the user most likely meant
+    hint: str = ""
 
     def describe(self) -> str:
         """The allowed range in words, e.g. ``be finite and > 0 (length)``."""
@@ -51,7 +53,7 @@ class Rule(NamedTuple):
             return f"be finite and > {self.lo:g}{unit}"
         lb = "(" if self.lo_open else "["
         rb = ")" if self.hi_open else "]"
-        return f"lie in {lb}{self.lo}, {self.hi}{rb}{unit}"
+        return f"lie in {lb}{_bound(self.lo)}, {_bound(self.hi)}{rb}{unit}"
 
     def holds(self, value):
         """Elementwise validity (numpy for numpy input, traced for traced input)."""
@@ -70,7 +72,14 @@ class Rule(NamedTuple):
         if arr is None:
             return
         if not np.all(self.holds(arr)):
-            raise ValueError(f"{self.name} must {self.describe()}; got {_show(arr)}")
+            hint = f". {self.hint}" if self.hint else ""
+            raise ValueError(f"{self.name} must {self.describe()}; got {_show(arr)}{hint}")
+
+
+def _bound(x: float) -> str:
+    """A range end as written: short ones exactly, long ones (pi / 2) to 6 digits."""
+    text = repr(float(x))
+    return text if len(text) <= 8 else f"{x:.6g}"
 
 
 def check_positive(name: str, value, *, unit: str = "") -> None:

@@ -38,7 +38,14 @@ Item = tuple[Rule, object]
 
 ENTRY_ALTITUDE = Rule("entry.altitude", 0.0, np.inf)
 ENTRY_SPEED = Rule("entry.speed", 0.0, lo_open=True, unit="(length/time)")
-ENTRY_ANGLE = Rule("entry.flight_path_angle", -np.pi / 2, np.pi / 2)
+ENTRY_ANGLE = Rule(
+    "entry.flight_path_angle",
+    -np.pi / 2,
+    np.pi / 2,
+    unit="rad",
+    hint="The angle is in radians; for degrees build the state with "
+    "EntryState.from_degrees(altitude, speed, flight_path_angle_deg)",
+)
 FLOOR = Rule("floor_altitude", 0.0, np.inf)
 EXIT = Rule("exit_altitude", 0.0, np.inf)
 INTERFACE = Rule("interface_altitude", 0.0, np.inf)

@@ -64,6 +64,11 @@ class Planet(eqx.Module):
         """The paper's time scale T = sqrt(R^3 / mu) [time]."""
         return jnp.sqrt(self.radius**3 / self.mu)
 
+    @property
+    def surface_gravity(self) -> Float[Array, ""]:
+        """Gravitational acceleration at the surface, mu / R^2 [length/time^2]."""
+        return self.mu / self.radius**2
+
     def gravity(self, altitude) -> Float[Array, "..."]:
         """Gravitational acceleration mu / (R + h)^2 [length/time^2] at ``altitude``."""
         return self.mu / (self.radius + as_float(altitude)) ** 2

@@ -24,6 +24,7 @@ from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ._events import EXIT, FLOOR, MIN_SPEED, EventSpec, EventTable
+from ._hints import forward_mode_hint
 from ._limits import Limits, ResolvedLimits, resolve_limits
 from ._options import DEFAULT_ADJOINT, SolverOptions, resolve_options
 from ._segments import initial_state, input_ok, integrate, root_tolerance, sanitise
@@ -34,6 +35,7 @@ __all__ = ["solve_exact", "EVENTS", "DEFAULT_ADJOINT"]
 _RUNNING = RUNNING
 
 
+@forward_mode_hint
 def solve_exact(
     planet: Planet,
     vehicle: Vehicle,

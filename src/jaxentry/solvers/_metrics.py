@@ -31,6 +31,7 @@ from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ._flight import fly
+from ._hints import forward_mode_hint
 from ._limits import Limits, resolve_limits
 from ._metrics_result import Metrics
 from ._options import SolverOptions, resolve_options
@@ -51,6 +52,7 @@ __all__ = [
 MetricsOptions = SolverOptions
 
 
+@forward_mode_hint
 def metrics(
     planet: Planet,
     vehicle: Vehicle,

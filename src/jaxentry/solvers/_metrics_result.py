@@ -6,7 +6,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
-from ..core._status import NORMAL_END, Outcome
+from ..core._display import result_repr, table_columns, to_pandas
+from ..core._status import NORMAL_END, Outcome, Status
 
 __all__ = ["Metrics"]
 
@@ -100,3 +101,26 @@ class Metrics(eqx.Module):
     def captured(self) -> Bool[Array, "*batch"]:
         """True where the vehicle stayed in the atmosphere (outcome ``CAPTURED``)."""
         return jnp.asarray(self.outcome) == Outcome.CAPTURED
+
+    def peak_load_factor_in(self, planet) -> Float[Array, "*batch"]:
+        """The peak load factor in the planet's own surface gravity [g of ``planet``].
+
+        ``peak_load_factor`` is in standard Earth g (``planet.standard_gravity``); this is
+        ``|a_aero| / (mu / R^2)``: on Mars about 2.6 times the number in Earth g.
+        """
+        return self.peak_load_factor * planet.standard_gravity / planet.surface_gravity
+
+    def __repr__(self) -> str:
+        """Values for a small batch (statuses by name), a summary for a large one."""
+        return result_repr(self, vocabularies=_VOCABULARIES, batch_field="status")
+
+    def columns(self) -> dict:
+        """Named flat numpy columns, one row per flight (``status_name``, ``outcome_name``)."""
+        return table_columns(self, vocabularies=_VOCABULARIES, batch_field="status")
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame``, one row per flight (needs the ``tables`` extra)."""
+        return to_pandas(self.columns())
+
+
+_VOCABULARIES = {"status": Status, "outcome": Outcome}

@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
+from ..core._display import result_repr, table_columns, to_pandas
 from ..core._status import Status, status_message
 
 __all__ = ["Trajectory", "SeriesDiagnostics"]
@@ -90,3 +91,36 @@ class Trajectory(eqx.Module):
         st = np.asarray(self.status).ravel()
         parts = [f"{Status(int(code)).name}: {int((st == code).sum())}" for code in np.unique(st)]
         return f"Trajectory({st.size} trajectories; " + ", ".join(parts) + ")"
+
+    def __repr__(self) -> str:
+        """Values for a small batch (statuses by name), a summary for a large one."""
+        return result_repr(self, vocabularies={"status": Status}, batch_field="status")
+
+    def to_pandas(self):
+        """A long ``pandas.DataFrame``: one row per output point of each trajectory.
+
+        Columns ``trajectory`` (flat index into the batch), ``point`` (output index),
+        the state fields, ``reached``, ``flight_path_angle_deg``, and the trajectory's
+        ``status`` / ``status_name``. Needs the ``tables`` extra.
+        """
+        n = np.shape(self.altitude)[-1]
+        batch = np.shape(self.status)
+        size = int(np.prod(batch, dtype=int))
+        cols = {
+            "trajectory": np.repeat(np.arange(size), n),
+            "point": np.tile(np.arange(n), size),
+        }
+        for key in ("altitude", "speed", "flight_path_angle", "time", "downrange"):
+            cols[key] = np.asarray(getattr(self, key)).reshape(-1)
+        cols["heat_integral"] = np.asarray(self.heat_integral).reshape(-1)
+        cols["flight_path_angle_deg"] = np.rad2deg(cols["flight_path_angle"])
+        cols["reached"] = np.asarray(self.reached).reshape(-1)
+        per = table_columns(self, vocabularies={"status": Status}, batch_field="status")
+        for key in ("status", "status_name"):
+            cols[key] = np.repeat(per[key], n)
+        return to_pandas(cols)
+
+    def final_states(self):
+        """A ``pandas.DataFrame`` of the end states, one row per trajectory (``tables``)."""
+        cols = table_columns(self, vocabularies={"status": Status}, batch_field="status")
+        return to_pandas(cols)

@@ -85,6 +85,7 @@ import jax.tree_util as jtu
 import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
+from ..core._display import result_repr, table_columns, to_pandas
 from ..core._status import CorridorStatus
 from ..core._validate import as_float, check_positive, check_range
 from ..equations._problem import EntryProblem
@@ -195,16 +196,45 @@ class Corridor(eqx.Module):
         return (self.overshoot_roots > 1) | (self.undershoot_roots > 1)
 
     @property
-    def overshoot_deg(self):
+    def overshoot_deg(self) -> Float[Array, "*batch"]:
+        """The shallow bound [deg]."""
         return jnp.rad2deg(self.overshoot)
 
     @property
-    def undershoot_deg(self):
+    def undershoot_deg(self) -> Float[Array, "*batch"]:
+        """The limit's bound [deg]."""
         return jnp.rad2deg(self.undershoot)
 
     @property
-    def width_deg(self):
+    def width_deg(self) -> Float[Array, "*batch"]:
+        """overshoot - undershoot [deg]."""
         return jnp.rad2deg(self.width)
+
+    def _degrees(self) -> dict:
+        return {
+            "overshoot_deg": self.overshoot_deg,
+            "undershoot_deg": self.undershoot_deg,
+            "width_deg": self.width_deg,
+        }
+
+    def __repr__(self) -> str:
+        """Bounds in radians and degrees, statuses by name (a summary for large batches)."""
+        return result_repr(
+            self, vocabularies=_VOCABULARIES, batch_field="overshoot", extra=self._degrees()
+        )
+
+    def columns(self) -> dict:
+        """Named flat numpy columns, one row per corridor (bounds in rad and deg)."""
+        return table_columns(
+            self, vocabularies=_VOCABULARIES, batch_field="overshoot", extra=self._degrees()
+        )
+
+    def to_pandas(self):
+        """A ``pandas.DataFrame``, one row per corridor (needs the ``tables`` extra)."""
+        return to_pandas(self.columns())
+
+
+_VOCABULARIES = {"overshoot_status": CorridorStatus, "undershoot_status": CorridorStatus}
 
 
 class _Spec(eqx.Module):

@@ -18,7 +18,7 @@ import csv
 import functools
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import equinox as eqx
@@ -29,7 +29,8 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
-from ..core._status import Status
+from ..core._display import to_pandas
+from ..core._status import Outcome, Status
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._state import EntryState
@@ -203,6 +204,8 @@ class SweepResult:
                 cols[name] = np.asarray(leaf)
         if "status" in cols:
             cols["status_name"] = np.array([_status_name(s) for s in cols["status"]])
+        if "outcome" in cols and isinstance(out, Metrics):
+            cols["outcome_name"] = np.array([Outcome(int(o)).name for o in cols["outcome"]])
         return cols
 
     def rows(self) -> list[dict]:
@@ -210,6 +213,44 @@ class SweepResult:
         cols = self.columns()
         keys = list(cols)
         return [{k: cols[k][i].item() for k in keys} for i in range(self.n)]
+
+    def to_pandas(self):
+        """:meth:`columns` as a ``pandas.DataFrame``, one row per trajectory (``tables``)."""
+        return to_pandas(self.columns())
+
+    def to_xarray(self, grid: Mapping[str, ArrayLike] | None = None):
+        """:meth:`columns` as an ``xarray.Dataset`` (needs the ``tables`` extra).
+
+        Arguments:
+            grid: for a gridded sweep, the grid's axes in order, name -> 1-D coordinate
+                values, with the batch laid out in C order (the last axis fastest: what
+                ``np.meshgrid(a, b, indexing="ij")`` then ``ravel()`` gives). Their sizes'
+                product must be ``n``. Default: one ``trajectory`` dimension.
+
+        Returns:
+            A Dataset with one variable per column, shaped by ``grid``.
+
+        Raises:
+            ValueError: if the grid's sizes do not multiply to ``n``.
+        """
+        try:
+            import xarray as xr
+        except ImportError as err:  # pragma: no cover - depends on the environment
+            raise ImportError(
+                'to_xarray() needs xarray, which is not installed: pip install "jaxentry[tables]"'
+            ) from err
+        if grid is None:
+            grid = {"trajectory": np.arange(self.n)}
+        axes = {k: np.asarray(v).reshape(-1) for k, v in grid.items()}
+        shape = tuple(a.size for a in axes.values())
+        if int(np.prod(shape, dtype=int)) != self.n:
+            raise ValueError(
+                f"grid: the sizes {dict(zip(axes, shape, strict=True))} multiply to "
+                f"{int(np.prod(shape, dtype=int))}, not to the sweep's n = {self.n}"
+            )
+        dims = tuple(axes)
+        data = {k: (dims, np.asarray(v).reshape(shape)) for k, v in self.columns().items()}
+        return xr.Dataset(data, coords=axes)
 
     def to_csv(self, path) -> None:
         """Write :meth:`columns` as CSV (one row per trajectory), streaming."""
