@@ -43,3 +43,6 @@ if _cache is not None:
     os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = _MIN_COMPILE_SECS
     jax.config.update("jax_compilation_cache_dir", str(_cache))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", float(_MIN_COMPILE_SECS))
+else:
+    # the CLI's own persistent cache (in the user's cache directory) stays off too
+    os.environ["JAXENTRY_CACHE_DIR"] = "0"

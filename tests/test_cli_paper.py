@@ -3,6 +3,7 @@
 import csv
 import io
 import json
+import os
 import subprocess
 import sys
 
@@ -35,4 +36,20 @@ def test_console_script_reports_bad_input():
         capture_output=True,
         text=True,
     )
-    assert r.returncode == 2 and "n must be one of" in r.stderr
+    assert r.returncode == 2 and "--tables must be among [1, 2, 3, 4]; got 7" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+def test_paper_reports_progress_and_fills_the_compilation_cache(tmp_path):
+    env = {k: v for k, v in os.environ.items() if not k.startswith("JAX_")}
+    env["JAXENTRY_CACHE_DIR"] = str(tmp_path / "cache")
+    cmd = [sys.executable, "-m", "jaxentry.cli", "paper", "--tables", "1", "--no-series"]
+    r = subprocess.run([*cmd, "--progress"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "solving table 1" in r.stderr and "table 1 done" in r.stderr
+    assert "Table 1" in r.stdout
+    assert any((tmp_path / "cache").iterdir())  # the second run loads from here
+    quiet = subprocess.run([*cmd, "--no-progress"], capture_output=True, text=True, env=env)
+    assert quiet.returncode == 0 and quiet.stderr == ""
+    assert quiet.stdout == r.stdout

@@ -174,5 +174,5 @@ def test_progress_bar(capsys):
     je.sweep(EARTH, _vehicle(), _entries(64), fn=fn, batch_size=4, chunks_per_call=2,
              progress=True)  # fmt: skip
     err = capsys.readouterr().err
-    assert "64/64" in err and "sweep [" in err
+    assert "64/64" in err and "sweep: compiling" in err and "first call done" in err
     assert jax.devices()  # the sweep leaves the default devices in place

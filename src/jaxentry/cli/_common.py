@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 
 try:
     import tomllib
@@ -75,3 +77,64 @@ def pyplot(flag: str = "--figure"):
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def add_progress_flag(parser: argparse.ArgumentParser) -> None:
+    """``--progress/--no-progress`` (default: on when stderr is a terminal)."""
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="report progress on stderr: what is compiling, then a bar with an ETA "
+        "(default: when stderr is a terminal)",
+    )
+
+
+def progress_on(args: argparse.Namespace) -> bool:
+    """Whether to report progress: ``--progress``/``--no-progress``, else stderr is a tty."""
+    flag = getattr(args, "progress", None)
+    return sys.stderr.isatty() if flag is None else bool(flag)
+
+
+def note(args: argparse.Namespace, text: str) -> None:
+    """A progress line on stderr (when progress is on)."""
+    if progress_on(args):
+        print(text, file=sys.stderr, flush=True)
+
+
+def compilation_cache_dir() -> str | None:
+    """Where the CLI keeps JAX's persistent compilation cache, or None (turned off).
+
+    ``JAXENTRY_CACHE_DIR`` if set (``0`` or empty: off), else
+    ``$XDG_CACHE_HOME/jaxentry/jax`` (``~/.cache/jaxentry/jax``).
+    """
+    env = os.environ.get("JAXENTRY_CACHE_DIR")
+    if env is not None:
+        return None if env in ("", "0") else env
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "jaxentry", "jax")
+
+
+def enable_compilation_cache() -> str | None:
+    """Turn on JAX's persistent compilation cache for this process (the CLI's default).
+
+    A second run of a command loads its compiled programs from disk instead of compiling
+    them again. A cache directory that is already configured (e.g. by the test suite) is
+    kept. Returns the directory in use, or None.
+    """
+    import jax
+
+    current = jax.config.jax_compilation_cache_dir
+    if current:
+        return current
+    path = compilation_cache_dir()
+    if path is None:
+        return None
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError:  # a read-only home: run without the cache
+        return None
+    jax.config.update("jax_compilation_cache_dir", path)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+    return path

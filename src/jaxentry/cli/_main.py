@@ -13,6 +13,7 @@ from . import _corridor as _cli_corridor
 from . import _fit as _cli_fit
 from . import _paper as _cli_paper
 from . import _sweep as _cli_sweep
+from ._common import add_progress_flag, enable_compilation_cache
 
 _COMMANDS = [
     _cli_paper.register,
@@ -33,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     for register in _COMMANDS:
         register(sub)
+    for command in sub.choices.values():
+        add_progress_flag(command)
     return parser
 
 
@@ -40,6 +43,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jaxentry`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # compiled programs persist between runs (JAXENTRY_CACHE_DIR=0 turns it off)
+    enable_compilation_cache()
     try:
         return int(args.func(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback

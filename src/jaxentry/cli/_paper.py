@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
 from .. import paper
 from ..solvers._exact import solve_exact
 from ..solvers._series import solve_series
+from ._common import note
 from ._output import FORMATS, render
 
 
@@ -103,9 +105,16 @@ def paper_rows(
 
 
 def run(args) -> int:
-    out = []
-    all_rows = []
+    """Each table is printed as soon as it is solved (the first within seconds)."""
     for n in args.tables:
+        if n not in paper.CASES:
+            raise ValueError(f"--tables must be among {list(paper.CASES)}; got {n}")
+    if args.order < 1:
+        raise ValueError(f"--order must be an integer >= 1; got {args.order}")
+    all_rows = []
+    t0 = time.perf_counter()
+    for n in args.tables:
+        note(args, f"paper: solving table {n} (the first solve of a run compiles) ...")
         rows = paper_rows(
             n,
             args.variant,
@@ -113,16 +122,20 @@ def run(args) -> int:
             order=args.order,
             series_equations=args.series_equations,
         )
+        note(args, f"paper: table {n} done at {time.perf_counter() - t0:.1f} s")
         all_rows += rows
         if args.format == "table":
             title = f"\nTable {n}. {paper.describe(n, args.variant)}"
             exact = [{k: r[k] for k in _EXACT_KEYS} for r in rows]
-            out.append(render(exact, "table", title=title))
+            text = render(exact, "table", title=title)
             if not args.no_series:
                 keys = ["altitude_ft"] + [k for k in rows[0] if k not in _EXACT_KEYS]
-                title = f"Table {n}, series (reduced equations; d_* = column - jaxentry exact):"
-                out.append(render([{k: r[k] for k in keys} for r in rows], "table", title=title))
+                title = (
+                    f"Table {n}, series ({args.series_equations} equations; "
+                    "d_* = column - jaxentry exact):"
+                )
+                text += render([{k: r[k] for k in keys} for r in rows], "table", title=title)
+            print(text, end="", flush=True)
     if args.format != "table":
-        out.append(render(all_rows, args.format))
-    print("".join(out), end="")
+        print(render(all_rows, args.format), end="")
     return 0

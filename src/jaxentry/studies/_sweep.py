@@ -39,6 +39,7 @@ from ..solvers._flight import fly
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
+from ._progress import Progress
 from ._stragglers import DEFAULT_FIRST_PASS_STEPS, OptionsBudget, budget_of, run_passes
 
 __all__ = ["sweep", "SweepResult", "MetricsFn", "split_batch"]
@@ -288,28 +289,6 @@ def _cell(x):
     return x
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool, stream=None):
-        self.total, self.enabled = total, enabled
-        self.stream = sys.stderr if stream is None else stream
-        self.t0 = time.perf_counter()
-
-    def update(self, done: int) -> None:
-        if not self.enabled:
-            return
-        frac = done / max(self.total, 1)
-        dt = time.perf_counter() - self.t0
-        rate = done / dt if dt > 0 else 0.0
-        eta = (self.total - done) / rate if rate > 0 else float("inf")
-        bar = "#" * int(30 * frac)
-        self.stream.write(
-            f"\rsweep [{bar:<30}] {done}/{self.total} ({rate:,.0f}/s, eta {eta:,.0f} s)"
-        )
-        if done >= self.total:
-            self.stream.write("\n")
-        self.stream.flush()
-
-
 # -- the sweep -----------------------------------------------------------------------------
 
 
@@ -351,8 +330,10 @@ def sweep(
         chunks_per_call: batches per compiled call and device; a call holds
             ``batch_size * chunks_per_call * n_devices`` trajectories and bounds memory.
         devices: devices to shard over (default: all of ``jax.devices()``).
-        progress: show a progress bar on stderr (default: when there are more than ten
-            calls and stderr is a terminal).
+        progress: report progress on stderr: a note while the first call compiles,
+            then a bar (tqdm's, where installed) whose rate and ETA are measured after
+            compilation. Default: when there is more than one call and stderr is a
+            terminal.
         limits, options: a :class:`~jaxentry.Limits` and a :class:`~jaxentry.SolverOptions`
             for :func:`jaxentry.metrics`, or their fields as keywords
             (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
@@ -404,8 +385,8 @@ def sweep(
     n_dev = len(devices)
     per_call = batch_size * chunks_per_call * n_dev
     n_calls = -(-n // per_call)  # of the first pass
-    show = progress if progress is not None else (n_calls > 10 and sys.stderr.isatty())
-    bar = _Progress(n, bool(show))
+    show = progress if progress is not None else (n_calls > 1 and sys.stderr.isatty())
+    bar = Progress(n, bool(show))
     mesh = Mesh(np.array(devices), ("batch",)) if n_dev > 1 else None
     if mesh is not None:
         shard_in = NamedSharding(mesh, PartitionSpec("batch"))
