@@ -1,4 +1,7 @@
-"""Writes notebooks/01_paper_reproduction.ipynb (no outputs stored): python notebooks/make_01.py"""
+"""Writes notebooks/01_paper_reproduction.ipynb without outputs: python notebooks/make_01.py
+
+Then ``python notebooks/refresh.py 01`` executes it and stores its outputs.
+"""
 
 from pathlib import Path
 
@@ -18,6 +21,7 @@ cells = [
         "import matplotlib.pyplot as plt\n"
         "import numpy as np\n\n"
         "import jaxentry as je\n"
+        "import jaxentry.plot as jp\n"
         "from jaxentry import approximations as ap\n"
         "from jaxentry import paper"
     ),
@@ -78,21 +82,17 @@ cells = [
         "high up and slowly at the bottom rows, where eps*rho is no longer small."
     ),
     nbf.v4.new_code_cell(
-        "fig, axes = plt.subplots(2, 4, figsize=(16, 7), sharex='col')\n"
+        "# one column per case: speed error (top) and angle error (bottom) against altitude;\n"
+        "# jaxentry.plot.series_convergence reuses the expansion and the exact solve above\n"
+        "fig, axes = plt.subplots(2, 4, figsize=(16, 7), sharey='col')\n"
         "for j, (n, run) in enumerate(runs.items()):\n"
-        "    grid, ex = run['grid'][1:], run['reduced']\n"
-        "    for k in range(1, 7):\n"
-        "        th, v = series(run, k)\n"
-        "        dv = np.abs(v - np.asarray(ex.speed))[1:]\n"
-        "        dth = np.abs(th - np.asarray(ex.theta_deg))[1:]\n"
-        "        axes[0, j].semilogx(dv, grid / 1e3, label=f'order {k}')\n"
-        "        axes[1, j].semilogx(dth, grid / 1e3, label=f'order {k}')\n"
-        "    axes[0, j].set_title(f'case {n}')\n"
-        "    axes[0, j].set_xlabel('|speed error| ft/s')\n"
-        "    axes[1, j].set_xlabel('|angle error| deg')\n"
-        "axes[0, 0].set_ylabel('altitude, 1000 ft')\n"
-        "axes[1, 0].set_ylabel('altitude, 1000 ft')\n"
-        "axes[0, 0].legend(fontsize=8)\n"
+        "    planet, vehicle, entry, _ = paper.case(n)\n"
+        "    jp.series_convergence(\n"
+        "        planet, vehicle, entry, run['grid'], orders=range(1, 7), terms=run['terms'],\n"
+        "        exact=run['reduced'], axes=axes[:, j], title=f'case {n}',\n"
+        "    )\n"
+        "for ax in axes[0, 1:]:  # one legend is enough\n"
+        "    ax.get_legend().remove()\n"
         "fig.tight_layout()\n"
         "plt.show()"
     ),

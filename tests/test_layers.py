@@ -1,10 +1,14 @@
 """The layers of ``docs/architecture.md``, enforced from the imports.
 
-core < models < equations < solvers < studies < cli: a module may import its own layer and
-those below it, never above. The nevers: models never import solvers; solvers never import
-studies; nothing in the library but the command line imports the command line or
-plotting (matplotlib); modules inside the layers never import the public re-export
-modules (``jaxentry.aero`` and the like) or the package root, only the command line may.
+core < models < equations < solvers < studies < plot < cli: a module may import its own layer
+and those below it, never above. ``jaxentry.plot`` (the figures) and ``jaxentry.cli`` are the
+top layers, side by side: the command line draws its figures with ``jaxentry.plot``, nothing
+else in the library imports either of them. The nevers: models never import solvers;
+solvers never import studies; nothing in the library but the command line imports the
+command line; nothing but the command line imports ``jaxentry.plot``; matplotlib is imported
+only by ``jaxentry.plot`` and the command line; modules inside the layers never import the
+public re-export modules (``jaxentry.aero`` and the like) or the package root, only the two
+top layers may.
 """
 
 from __future__ import annotations
@@ -15,7 +19,8 @@ from pathlib import Path
 
 import jaxentry
 
-LAYERS = ("core", "models", "equations", "solvers", "studies", "cli")
+LAYERS = ("core", "models", "equations", "solvers", "studies", "plot", "cli")
+TOP = ("plot", "cli")  # may import the package root and the public modules
 RANK = {name: i for i, name in enumerate(LAYERS)}
 PUBLIC = ("aero", "atmosphere", "planets", "programs", "paper", "approximations")
 PLOTTING = ("matplotlib",)
@@ -68,16 +73,18 @@ def violations(root: Path) -> list[str]:
         for line, mod in _imports(path, root):
             where = f"{path.relative_to(root)}:{line} imports {mod}"
             top = mod.split(".")[0]
-            if top in PLOTTING and layer != "cli":
-                found.append(f"{where} (plotting outside the command line)")
+            if top in PLOTTING and layer not in TOP:
+                found.append(f"{where} (plotting outside jaxentry.plot and the command line)")
             if top != "jaxentry":
                 continue
             target = _layer(mod)
             if target == "cli" and layer != "cli":
                 found.append(f"{where} (the library never imports the command line)")
+            if target == "plot" and layer not in TOP:
+                found.append(f"{where} (only the command line imports jaxentry.plot)")
             if layer is None:
                 continue  # the root and the public re-export modules may import any layer
-            if target is None and layer != "cli" and mod != "jaxentry._config":
+            if target is None and layer not in TOP and mod != "jaxentry._config":
                 found.append(f"{where} (a layer imports the package root or a public module)")
             elif target is not None and RANK[target] > RANK[layer]:
                 found.append(f"{where} ({layer} may not import {target}, a higher layer)")
@@ -126,8 +133,30 @@ def test_plotting_and_cli_imports_in_the_library_are_caught(tmp_path):
     _append(root / "__init__.py", "from .cli import main  # noqa")
     found = violations(root)
     assert len(found) == 4, found  # the cli import is also an upward one
-    assert any("plotting outside the command line" in f for f in found)
+    assert any("plotting outside jaxentry.plot and the command line" in f for f in found)
     assert sum("never imports the command line" in f for f in found) == 2
+
+
+def test_plot_is_a_top_layer_beside_the_command_line(tmp_path):
+    root = _copy(tmp_path)
+    # allowed: plot imports matplotlib, the layers below and the package root; cli imports plot
+    _append(root / "plot" / "_sweep.py", "def f():\n    import matplotlib.pyplot  # noqa")
+    _append(root / "plot" / "_sweep.py", "from .. import planets  # noqa")
+    _append(root / "plot" / "_sweep.py", "import jaxentry  # noqa")
+    _append(root / "cli" / "_paper.py", "from ..plot import sweep_map  # noqa")
+    assert violations(root) == []
+    # refused: the library below it, the root or a public module importing plot; plot
+    # importing the command line
+    _append(root / "studies" / "_sweep.py", "def f():\n    from ..plot import sweep_map")
+    _append(root / "__init__.py", "from . import plot  # noqa")
+    _append(root / "planets.py", "import jaxentry.plot  # noqa")
+    _append(root / "plot" / "_corridor.py", "from ..cli import _common  # noqa")
+    found = violations(root)
+    assert sum("only the command line imports jaxentry.plot" in f for f in found) == 3, found
+    assert any("studies may not import plot" in f for f in found)
+    assert any("plot may not import cli" in f for f in found)
+    assert any("plot" in f and "never imports the command line" in f for f in found)
+    assert len(found) == 6, found
 
 
 def test_a_layer_importing_a_public_module_is_caught(tmp_path):

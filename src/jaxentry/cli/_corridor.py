@@ -4,15 +4,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ..core._status import CorridorStatus
 from ..models._aero import Constant
 from ..models._vehicle import Vehicle
+from ..plot import corridor_plot
 from ..studies._corridor import KINDS, LIMITS, corridor
 from . import _checks as check
-from ._common import PLANETS, apply_config, planet, pyplot, units
+from ._common import PLANETS, apply_config, note, planet, pyplot, units
 from ._output import render
 
 
@@ -109,11 +113,14 @@ def run(args) -> int:
         args.ballistic_coefficient, Constant(jnp.asarray(ld * cd), cd), nose_radius=args.nose_radius
     )
     batched = None if given is None else jnp.asarray(val)
+    note(args, f"corridor: {v.size} corridors, 2 bounds each (compiling, then solving) ...")
+    t0 = time.perf_counter()
     c = corridor(
         pl, veh, args.altitude, jnp.asarray(v), kind=args.kind, limit=args.limit,
         **{key: batched}, tol_deg=args.tol_deg, in_axes=(None, 0, 0, 0), rtol=args.rtol,
         atol=args.rtol * 1e-2,
     )  # fmt: skip
+    note(args, f"corridor: done in {time.perf_counter() - t0:.1f} s")
     rows = [
         {
             "speed": float(v[i]),
@@ -124,6 +131,8 @@ def run(args) -> int:
             "width_deg": float(c.width_deg[i]),
             "overshoot_status": int(c.overshoot_status[i]),
             "undershoot_status": int(c.undershoot_status[i]),
+            "overshoot_status_name": CorridorStatus(int(c.overshoot_status[i])).name,
+            "undershoot_status_name": CorridorStatus(int(c.undershoot_status[i])).name,
             # sign changes seen by the scan (> 1: the bound is the one its definition asks
             # for, among several)
             "overshoot_roots": int(c.overshoot_roots[i]),
@@ -139,27 +148,26 @@ def run(args) -> int:
     print(render(rows, "table"), end="")
     print(f"wrote {args.output}")
     if args.figure:
-        _figure(rows, args.figure)
+        _figure(c, v, ld, val, args, pl, veh, args.figure)
         print(f"wrote {args.figure}")
     return 0
 
 
-def _figure(rows, path: str) -> None:
+def _figure(c, v, ld, val, args, pl, veh, path: str) -> None:
+    """Bounds against speed (:func:`jaxentry.plot.corridor_plot`), one curve per L/D and
+    limit (or target apoapsis)."""
     plt = pyplot("--figure")
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    key = "limit_value" if "limit_value" in rows[0] else "target_apoapsis"
-    several = len({r[key] for r in rows}) > 1
-    for ld, val in sorted({(r["lift_to_drag"], r[key]) for r in rows}):
-        rs = [r for r in rows if (r["lift_to_drag"], r[key]) == (ld, val)]
-        sp = [r["speed"] for r in rs]
-        label = f"L/D {ld:g}" + (f", {key} {val:g}" if several else "")
-        (line,) = ax.plot(sp, [r["overshoot_deg"] for r in rs], "-o", label=label)
-        ax.plot(sp, [r["undershoot_deg"] for r in rs], "--s", color=line.get_color())
-    ax.set_xlabel("entry speed [length/time]")
-    ax.set_ylabel("entry flight-path angle [deg]")
-    ax.set_title("Corridor: overshoot (solid) and undershoot (dashed)")
-    ax.legend()
-    fig.tight_layout()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    key = "limit_value" if args.kind == "entry" else "target_apoapsis"
+    several = np.unique(val).size > 1
+    for one_ld, one_val in sorted(set(zip(ld.tolist(), val.tolist(), strict=True))):
+        sel = (ld == one_ld) & ((val == one_val) | (np.isnan(val) & np.isnan(one_val)))
+        label = f"L/D {one_ld:g}" + (f", {key} {one_val:g}" if several else "")
+        corridor_plot(
+            v[sel], jax.tree_util.tree_map(lambda x, s=sel: np.asarray(x)[s], c),
+            limit=args.limit, limit_value=val if args.kind == "entry" else None,
+            kind=args.kind, target_apoapsis=val if args.kind == "aerocapture" else None,
+            vehicle=veh, planet=pl, label=label, ax=ax,
+        )  # fmt: skip
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -9,10 +9,11 @@ import numpy as np
 from ..models._aero import Constant
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
+from ..plot import sweep_map
 from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
 from . import _checks as check
-from ._common import PLANETS, apply_config, planet, pyplot, units
+from ._common import PLANETS, apply_config, planet, progress_on, pyplot, units
 
 
 def register(sub) -> None:
@@ -75,26 +76,20 @@ def run(args) -> int:
     )  # fmt: skip
     v, g = np.meshgrid(speeds, angles)
     entry = EntryState.from_degrees(args.altitude, v.ravel(), g.ravel())
-    res = sweep(pl, veh, entry, batch_size=args.batch_size,
+    res = sweep(pl, veh, entry, batch_size=args.batch_size, progress=progress_on(args),
                 options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2))  # fmt: skip
     res.to_csv(args.output)
     print(f"{res!r}\nwrote {args.output}")
     if args.figure:
-        _figure(res, args.figure)
+        _figure(res, pl, args.figure)
         print(f"wrote {args.figure}")
     return 0
 
 
-def _figure(res, path: str) -> None:
+def _figure(res, pl, path: str) -> None:
+    """The altitude-speed map (:func:`jaxentry.plot.sweep_map`), coloured by peak load."""
     plt = pyplot("--figure")
-
-    m = res.outputs
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    sc = ax.scatter(m.peak_load_speed, m.peak_load_altitude / 1e3, c=m.peak_load_factor, s=18)
-    fig.colorbar(sc, ax=ax, label="peak load factor [g]")
-    ax.set_xlabel("speed at peak load [length/time]")
-    ax.set_ylabel("altitude at peak load [km of length units / 1e3]")
-    ax.set_title("Sweep: where the peak load occurs")
-    fig.tight_layout()
+    fig = sweep_map(res, planet=pl, color="peak_load_factor",
+                    title="Sweep: where the peak load occurs")  # fmt: skip
     fig.savefig(path, dpi=120)
     plt.close(fig)
