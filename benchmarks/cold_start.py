@@ -67,8 +67,10 @@ def main() -> None:
                 "total_s": r["total_s"],
             }
             print("paper", run, results[f"paper_{run}"], flush=True)
-        for name, grid in (("sweep", []), ("sweep_4096", ["--speeds", "6000", "8000", "64",
-                                                          "--angles", "-20", "-2", "64"])):
+        for name, grid in (
+            ("sweep", []),
+            ("sweep_4096", ["--speeds", "6000", "8000", "64", "--angles", "-20", "-2", "64"]),
+        ):
             for run in ("cold", "cached"):
                 out = os.path.join(tmp, "sweep.csv")
                 r = _timed_lines([*cli, "sweep", *grid, "--output", out, "--progress"], env)

@@ -33,8 +33,9 @@ class Units:
     Attributes:
         system: ``"SI"`` or ``"ft-slug-s"``.
         length: the user's length unit ("m", "ft"), for values shown as given.
-        altitude, speed, speed_error, downrange, time, heat_rate, heat_load, energy,
-            ballistic: ``(word, factor)`` pairs.
+        mass: the user's mass unit ("kg", "slug").
+        altitude: ``(word, factor)``; so are ``speed``, ``speed_error``, ``downrange``,
+            ``time``, ``heat_rate``, ``heat_load``, ``energy`` and ``ballistic``.
     """
 
     system: str

@@ -93,7 +93,7 @@ def solve_exact(
 
     Raises:
         ValueError: for bad concrete input, naming the argument and its allowed range.
-        Traced (batched) bad input gives ``Status.INVALID_INPUT`` instead.
+            Traced (batched) bad input gives ``Status.INVALID_INPUT`` instead.
     """
     opts = resolve_options(
         options,
