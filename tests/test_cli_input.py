@@ -58,3 +58,18 @@ def test_help_shows_defaults(capsys):
     out = " ".join(capsys.readouterr().out.split())
     assert "(default: load_factor)" in out and "(default: 1e-06)" in out
     assert "ft/s for earth_1963" in out
+
+
+@pytest.mark.parametrize("command", ["paper", "fit", "sweep", "corridor"])
+def test_every_subcommand_offers_progress_and_documents_its_flags(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--progress, --no-progress" in out
+    assert "(default: when stderr is a terminal)" in out and "(default: None)" not in out
+
+
+def test_paper_rejects_a_table_it_does_not_have(capsys):
+    assert main(["paper", "--tables", "1", "5"]) == 2
+    err = capsys.readouterr().err
+    assert "--tables must be among [1, 2, 3, 4]; got 5" in err and "Traceback" not in err

@@ -22,6 +22,15 @@ PLANETS = {
 }
 
 
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """``--help`` with each flag's default, except the empty ones (None: not given)."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False:
+            return action.help
+        return super()._get_help_string(action)
+
+
 def load_config(path: str | None) -> dict:
     """Read a TOML config (flat keys named like the long flags, with underscores)."""
     if path is None:
@@ -45,7 +54,7 @@ def apply_config(args: argparse.Namespace, parser: argparse.ArgumentParser) -> N
         dest = key.replace("-", "_")
         if dest not in defaults:
             raise ValueError(f"unknown key {key!r} in {args.config}")
-        if getattr(args, dest) == defaults[dest]:
+        if getattr(args, dest, defaults[dest]) == defaults[dest]:
             setattr(args, dest, value)
 
 
@@ -84,7 +93,8 @@ def add_progress_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
-        default=None,
+        # not set unless given (and no "(default: None)" in --help): see progress_on
+        default=argparse.SUPPRESS,
         help="report progress on stderr: what is compiling, then a bar with an ETA "
         "(default: when stderr is a terminal)",
     )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 
@@ -16,14 +15,14 @@ from ..models._vehicle import Vehicle
 from ..plot import corridor_plot
 from ..studies._corridor import KINDS, LIMITS, corridor
 from . import _checks as check
-from ._common import PLANETS, apply_config, note, planet, pyplot, units
+from ._common import PLANETS, HelpFormatter, apply_config, note, planet, pyplot, units
 from ._output import render
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "corridor",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         help="entry / aerocapture corridor bounds against entry speed and L/D",
         description="Overshoot (lift down) and undershoot (lift up) bounds in entry "
         "flight-path angle for every entry speed, L/D and limit (or target apoapsis); writes "

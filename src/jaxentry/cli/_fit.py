@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from .. import paper
@@ -11,13 +9,14 @@ from ..models._aero import ParabolicPolar, Polynomial
 from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
 from ..studies._fit import METHODS, MODELS, FitTarget, fit_lift_program
+from ._common import HelpFormatter
 from ._output import FORMATS, render
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "fit",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         help="fit a C_L polynomial in (rho - rho_e) to a paper case's exact trajectory",
         description="Solve paper case 3 exactly at N altitudes, then fit the "
         "coefficients of C_L = c0 + c1 x + c2 x^2 (x = R (rho - rho_e)), starting from a "

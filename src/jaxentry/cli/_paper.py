@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
@@ -10,29 +9,37 @@ import numpy as np
 from .. import paper
 from ..solvers._exact import solve_exact
 from ..solvers._series import solve_series
-from ._common import note
+from ._common import HelpFormatter, note
 from ._output import FORMATS, render
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "paper",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         help="reproduce the paper's Tables 1-4 (printed vs jaxentry)",
         description="For each of the paper's tables: the printed exact column beside "
         "jaxentry's exact solve, and their difference (deg, ft/s); then the printed series "
         "column beside jaxentry's series of order 2 (the paper's (19)-(20)) and of a higher "
         "order, each with its difference from jaxentry's exact solve.",
     )
-    p.add_argument("--format", choices=FORMATS, default="table")
-    p.add_argument("--variant", choices=paper.VARIANTS, default="reproduced")
-    p.add_argument("--tables", type=int, nargs="+", default=list(paper.CASES), metavar="N")
-    p.add_argument("--order", type=int, default=6, help="the higher series order shown (default 6)")
+    p.add_argument("--format", choices=FORMATS, default="table", help="output format")
+    p.add_argument(
+        "--variant",
+        choices=paper.VARIANTS,
+        default="reproduced",
+        help="the paper's cases as reproduced (C_D 0.406, x = R (rho - rho_e)) or as printed",
+    )
+    p.add_argument(
+        "--tables", type=int, nargs="+", default=list(paper.CASES), metavar="N",
+        help="which of the paper's tables, among 1 2 3 4",
+    )  # fmt: skip
+    p.add_argument("--order", type=int, default=6, help="the higher series order shown, >= 1")
     p.add_argument(
         "--series-equations",
         choices=("reduced", "full"),
         default="reduced",
-        help="equations the series expands (default: the paper's reduced (7a), (7b))",
+        help="equations the series expands: the paper's reduced (7a), (7b), or the full ones",
     )
     p.add_argument("--no-series", action="store_true", help="only the exact columns")
     p.set_defaults(func=run)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
 
 from ..models._aero import Constant
@@ -13,13 +11,13 @@ from ..plot import sweep_map
 from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
 from . import _checks as check
-from ._common import PLANETS, apply_config, planet, progress_on, pyplot, units
+from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "sweep",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=HelpFormatter,
         help="peak loads, heating and capture over a grid of entry states",
         description="Metrics of every entry (speed x flight-path angle grid) of one vehicle; "
         "writes CSV and an altitude-speed map coloured by the peak load factor.",
