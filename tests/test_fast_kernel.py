@@ -124,10 +124,12 @@ _entries = st.tuples(
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=False,
-    reason="open: under hypothesis's CI profile a 152 km, 8,041 m/s, -1 deg entry "
-    "differs between the kernels beyond 1e-9 (not yet diagnosed; the fast kernel is opt-in)",
+# A non-strict xfail could not fail, and cost 76 s of the suite: skipped until the gap is
+# closed (issue 8), then run again as a plain test.
+@pytest.mark.skip(
+    reason="open gap (issue 8): under hypothesis's CI profile a 152 km, 8,041 m/s, -1 deg "
+    "entry differs between the kernels beyond 1e-9 (not yet diagnosed; the fast kernel is "
+    "opt-in)",
 )
 @settings(
     max_examples=6,
@@ -282,11 +284,11 @@ def _central(f, p, steps):
 def test_metrics_gradients_of_the_fast_path_match_central_differences():
     p = jnp.array([np.deg2rad(-4.0), 0.3])
     fd = _central(lambda q: _metric_loss(q, None), p, [1e-6, 1e-6])
+    # reverse mode only: the fast kernel's forward mode is checked on solve_exact below
+    # (the same loop and crossing derivatives), which saves a minute of compilation
     rev = jax.jacrev(lambda q: _metric_loss(q, None))(p)
-    fwd = jax.jacfwd(lambda q: _metric_loss(q, diffrax.ForwardMode()))(p)
     scale = np.abs(np.asarray(fd)).max(axis=1, keepdims=True)
     np.testing.assert_allclose(rev / scale, fd / scale, atol=1e-5)
-    np.testing.assert_allclose(fwd / scale, fd / scale, atol=1e-5)
 
 
 def _exact_loss(p, adjoint):
