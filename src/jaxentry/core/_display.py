@@ -16,7 +16,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-__all__ = ["result_repr", "table_columns", "to_pandas", "SMALL_BATCH"]
+__all__ = ["result_repr", "table_columns", "to_pandas", "code_names", "SMALL_BATCH"]
 
 #: Batches up to this many trajectories print every value; larger ones a summary.
 SMALL_BATCH = 8
@@ -32,7 +32,10 @@ def _fields(obj) -> list[tuple[str, object]]:
     return [(k, v) for k, v in vars(obj).items() if not k.startswith("_")]
 
 
-def _names(codes: np.ndarray, vocabulary: type[enum.IntEnum]) -> np.ndarray:
+def code_names(codes, vocabulary: type[enum.IntEnum]) -> np.ndarray:
+    """Member names of ``vocabulary`` for an array of codes (an unknown code: its number)."""
+    codes = np.asarray(codes)
+
     def name(c):
         try:
             return vocabulary(int(c)).name
@@ -114,7 +117,7 @@ def result_repr(
             lines.append(f"  {key}={type(raw).__name__}(...)")
             continue
         if key in vocabularies:
-            value = _names(value, vocabularies[key])
+            value = code_names(value, vocabularies[key])
         text = _value_text(value) if small else _summary_text(value)
         lines.append(f"  {key}={text}," if small else f"  {key}: {text}")
     lines.append(")")
@@ -147,7 +150,7 @@ def table_columns(
             continue
         cols[key] = value.reshape(-1)
         if key in vocabularies:
-            cols[f"{key}_name"] = _names(value, vocabularies[key]).reshape(-1).astype(str)
+            cols[f"{key}_name"] = code_names(value, vocabularies[key]).reshape(-1).astype(str)
     return cols
 
 

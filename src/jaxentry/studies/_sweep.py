@@ -29,7 +29,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
-from ..core._display import to_pandas
+from ..core._display import code_names, to_pandas
 from ..core._status import Outcome, Status
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
@@ -204,9 +204,9 @@ class SweepResult:
             if leaf is not None and np.ndim(leaf) == 1:
                 cols[name] = np.asarray(leaf)
         if "status" in cols:
-            cols["status_name"] = np.array([_status_name(s) for s in cols["status"]])
+            cols["status_name"] = code_names(cols["status"], Status).astype(str)
         if "outcome" in cols and isinstance(out, Metrics):
-            cols["outcome_name"] = np.array([Outcome(int(o)).name for o in cols["outcome"]])
+            cols["outcome_name"] = code_names(cols["outcome"], Outcome).astype(str)
         return cols
 
     def rows(self) -> list[dict]:
@@ -269,16 +269,9 @@ class SweepResult:
         if st is not None:
             codes, counts = np.unique(np.asarray(st), return_counts=True)
             extra = "; " + ", ".join(
-                f"{_status_name(c)}: {k}" for c, k in zip(codes, counts, strict=True)
+                f"{name}: {k}" for name, k in zip(code_names(codes, Status), counts, strict=True)
             )
         return f"SweepResult({self.n} trajectories in {self.seconds:.2f} s{extra})"
-
-
-def _status_name(code) -> str:
-    try:
-        return Status(int(code)).name
-    except ValueError:
-        return str(int(code))
 
 
 def _cell(x):
