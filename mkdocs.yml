@@ -110,6 +110,7 @@ nav:
       - Corridor sweeps: notebooks/02_corridor_sweeps.ipynb
       - Lift-program fit: notebooks/03_lift_program_fit.ipynb
       - Sensitivity: notebooks/04_sensitivity.ipynb
+      - 3-DOF Mars entry: notebooks/05_three_dof.ipynb
   - Guides:
       - The paper's conventions: paper-conventions.md
       - Extending jaxentry: extending.md

@@ -256,7 +256,6 @@ def test_several_sign_changes_give_the_bound_the_definition_asks_for(ballistic, 
     assert B_FINE[changes[1]] - B_FINE[changes[0]] > 0.15
 
 
-@pytest.mark.slow
 def test_one_sign_change_gives_the_plain_bisection_result_to_1e_7_deg(
     entry, capture, ballistic, plain
 ):

@@ -57,7 +57,6 @@ def _compare(jac, fd):
     assert np.all(np.abs(jac - fd) / scale < 1e-5), np.max(np.abs(jac - fd) / scale)
 
 
-@pytest.mark.slow
 def test_reverse_mode_matches_finite_differences(fd):
     jac = np.asarray(jax.jacrev(_case3_output)(P0))
     _compare(jac, fd)

@@ -144,6 +144,7 @@ def test_metrics_agree_with_the_diffrax_path_on_random_entries(batch):
     _assert_metrics_agree(fast, ref)
 
 
+@pytest.mark.slow
 def test_metrics_agree_on_captures_skip_outs_and_floor_hits():
     # steep ballistic (floor), lifting captures, a shallow lifting skip-out, a climb at
     # entry, a lift-down dive
@@ -188,6 +189,7 @@ def test_peaks_the_diffrax_path_misses(h, v, g, ld, beta):
     np.testing.assert_allclose(float(old.peak_heat_rate_time), t_n, rtol=1e-7)
 
 
+@pytest.mark.slow
 def test_bad_element_in_a_batch_is_isolated():
     h = jnp.array([120e3, -5.0, 120e3])  # the second is below the floor: invalid
     v = jnp.array([7800.0, 7800.0, 7800.0])
@@ -208,6 +210,7 @@ def test_bad_element_in_a_batch_is_isolated():
 # -- solve_exact ---------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", [1, 2, 3, 4])
 def test_solve_exact_agrees_with_the_diffrax_path_on_the_paper_cases(case):
     planet, vehicle, entry, alts = je.paper.case(case)
@@ -240,6 +243,7 @@ def _exact_both(g, ld, v):
     )
 
 
+@pytest.mark.slow
 def test_solve_exact_agrees_on_random_states_with_skip_outs():
     rng = np.random.default_rng(7)
     g = jnp.deg2rad(jnp.asarray(rng.uniform(-8.0, -0.5, 32)))

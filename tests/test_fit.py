@@ -66,7 +66,6 @@ def case2_series():
     return planet, start, entry, target
 
 
-@pytest.mark.slow
 def test_lbfgs_on_the_series(case2_series):
     """optax L-BFGS (reverse-mode gradients) recovers C_L = 0.1 of the series' own output."""
     planet, start, entry, target = case2_series

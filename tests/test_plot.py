@@ -257,3 +257,13 @@ def test_axes_arguments_draw_into_a_given_figure(tmp_path):
 
 
 # -- real, small solves -------------------------------------------------------------------
+
+
+def test_three_dof_outputs_are_labelled_in_degrees_and_km():
+    from jaxentry.plot._units import quantity, units_of
+
+    u = units_of(EARTH)
+    assert quantity("final_latitude", u) == ("final latitude [deg]", pytest.approx(57.29578, 1e-6))
+    assert quantity("final_heading", u)[0] == "final heading [deg]"
+    label, scale = quantity("crossrange", u)
+    assert label == "crossrange [km]" and scale == pytest.approx(1e-3)

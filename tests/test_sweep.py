@@ -43,7 +43,6 @@ def clean():
     return e, _sweep(_vehicle(np.full(40, 0.3)), e)
 
 
-@pytest.mark.slow
 def test_sweep_equals_elementwise_metrics_and_does_not_recompile(clean):
     e, r = clean
     assert r.n == 40 and r.outputs.peak_load_factor.shape == (40,)

@@ -313,6 +313,7 @@ def test_bad_input_named():
         eqx.tree_at(lambda p: p.rotation_rate, EARTH, np.inf).__check_init__()
 
 
+@pytest.mark.slow
 def test_traced_bad_latitude_flags_only_its_element():
     lat = jnp.array([0.3, 2.0, -0.2])  # the middle one is past the pole
     entry = je.EntryState3D(jnp.full(3, 120e3), jnp.full(3, 7000.0), jnp.full(3, -0.05),
@@ -355,6 +356,7 @@ HEATED = je.Vehicle(aero=je.aero.Constant(0.35, 1.2), area_over_mass=0.008, nose
 FLOOR = je.Limits(floor_altitude=20e3)
 
 
+@pytest.mark.slow
 def test_metrics_equal_planar_without_rotation():
     """The metrics flight (peaks by root-found events, heat load, range, exit orbit) of
     the 3-DOF model equals the planar one in the planar special case."""
@@ -418,6 +420,7 @@ def test_exit_orbit_is_inertial():
     assert abs(float(m.exit_energy) - relative) > 1e5  # eastward: rotation adds energy
 
 
+@pytest.mark.slow
 def test_sweep_of_3dof_entries_is_the_batch_of_metrics():
     n = 6
     rng = np.random.default_rng(2)
@@ -441,6 +444,7 @@ def test_sweep_of_3dof_entries_is_the_batch_of_metrics():
 # --------------------------------------------------------------------------------------
 # sensitivities and Monte Carlo on the 3-DOF model
 # --------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_sensitivities_of_a_banked_entry_match_central_differences():
     entry = je.EntryState3D.from_degrees(120e3, 7300.0, -2.0, 10.0, 25.0, 70.0)
     params = ["entry.latitude", "bank.value", "planet.rotation_rate"]
@@ -471,6 +475,7 @@ def test_sensitivities_of_a_banked_entry_match_central_differences():
                          outputs=["downrange"])  # fmt: skip
 
 
+@pytest.mark.slow
 def test_monte_carlo_of_bank_and_heading_dispersions():
     entry = je.EntryState3D.from_degrees(120e3, 7300.0, -2.0, 10.0, 25.0, 70.0)
     bank = Reversals(ConstantSchedule(np.deg2rad(50.0)), jnp.array([120.0]), width=3.0)
@@ -489,6 +494,7 @@ def test_monte_carlo_of_bank_and_heading_dispersions():
         np.testing.assert_allclose(mc.values[i], [m.crossrange, m.downrange], rtol=1e-10)
 
 
+@pytest.mark.slow
 def test_mach_number_over_an_atmosphere_with_temperature():
     """Over the US76 atmosphere the trajectory carries the Mach number: the
     planet-relative speed over sqrt(gamma R T(h)) of the atmosphere's temperature."""
@@ -509,6 +515,7 @@ def test_mach_number_over_an_atmosphere_with_temperature():
 CORRIDOR = dict(limit_value=10.0, tol_deg=1e-6, scan_points=9, bracket_deg=(-12.0, -2.0))
 
 
+@pytest.mark.slow
 def test_corridor_on_the_3dof_model():
     """Over a still, spherical planet, an equatorial eastward 3-DOF corridor is the planar
     one; over the rotating Earth each bound meets its definition, checked by metrics on

@@ -16,6 +16,7 @@ from ..plot import corridor_plot
 from ..studies._corridor import KINDS, LIMITS, corridor
 from . import _checks as check
 from ._common import PLANETS, HelpFormatter, apply_config, note, planet, pyplot, units
+from ._model import add_model_flags, model_setup
 from ._output import render
 
 
@@ -52,6 +53,7 @@ def register(sub) -> None:
                    "heat rate [W/m^2] or heat load [J/m^2] (no default)")  # fmt: skip
     p.add_argument("--target-apoapsis", type=float, nargs="+", default=None,
                    help="one or several exit apoapsis altitudes (kind aerocapture)")  # fmt: skip
+    add_model_flags(p, bank=False)
     p.add_argument("--tol-deg", type=float, default=1e-6, help="bound tolerance [deg]")
     p.add_argument("--rtol", type=float, default=1e-9, help="solver relative tolerance")
     p.add_argument("--output", default="corridor.csv", help=".csv or .json path")
@@ -99,6 +101,12 @@ def run(args) -> int:
     speeds = check.grid("--speeds", args.speeds, 0.0, np.inf, units(args.planet)["speed"],
                         open_lo=True)  # fmt: skip
     _check(args)
+    model = model_setup(args, pl)
+    pl = model.planet
+    where = {}
+    if model.three_dof:  # the bounds flown on the 3-DOF model from this entry point
+        where = {k: float(np.deg2rad(getattr(model, k)))
+                 for k in ("latitude", "longitude", "heading")}  # fmt: skip
     if args.figure:
         pyplot("--figure")  # fail before the work if matplotlib is missing
     lds = np.asarray(args.lift_to_drag, float)
@@ -117,7 +125,7 @@ def run(args) -> int:
     c = corridor(
         pl, veh, args.altitude, jnp.asarray(v), kind=args.kind, limit=args.limit,
         **{key: batched}, tol_deg=args.tol_deg, in_axes=(None, 0, 0, 0), rtol=args.rtol,
-        atol=args.rtol * 1e-2,
+        atol=args.rtol * 1e-2, **where,
     )  # fmt: skip
     note(args, f"corridor: done in {time.perf_counter() - t0:.1f} s")
     rows = [
@@ -144,6 +152,7 @@ def run(args) -> int:
             json.dump(json.loads(render(rows, "json")), f, indent=1)
         else:
             f.write(render(rows, "csv"))
+    print(model.describe())
     print(render(rows, "table"), end="")
     print(f"wrote {args.output}")
     if args.figure:

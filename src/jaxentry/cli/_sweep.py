@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..models._aero import Constant
-from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ..plot import sweep_map
 from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
 from . import _checks as check
 from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._model import add_model_flags, model_setup
 
 
 def register(sub) -> None:
@@ -43,6 +43,7 @@ def register(sub) -> None:
     p.add_argument("--lift-to-drag", type=float, default=0.0, help="L/D (< 0: lift down)")
     p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
     p.add_argument("--nose-radius", type=float, default=0.5, help="(m; ft for earth_1963)")
+    add_model_flags(p)
     p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
     p.add_argument("--batch-size", type=int, default=64, help="trajectories vmapped together")
     p.add_argument("--output", default="sweep.csv", help="CSV path")
@@ -65,6 +66,8 @@ def run(args) -> int:
     check.positive("--nose-radius", args.nose_radius, u["length"])
     check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     check.count("--batch-size", args.batch_size)
+    model = model_setup(args, pl)
+    pl = model.planet
     if args.figure:
         pyplot("--figure")  # fail before the work if matplotlib is missing
     cd = args.drag_coefficient
@@ -73,11 +76,12 @@ def run(args) -> int:
         nose_radius=args.nose_radius,
     )  # fmt: skip
     v, g = np.meshgrid(speeds, angles)
-    entry = EntryState.from_degrees(args.altitude, v.ravel(), g.ravel())
-    res = sweep(pl, veh, entry, batch_size=args.batch_size, progress=progress_on(args),
+    entry = model.entry(args.altitude, v.ravel(), g.ravel())
+    res = sweep(pl, veh, entry, bank=model.bank, batch_size=args.batch_size,
+                progress=progress_on(args),
                 options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2))  # fmt: skip
     res.to_csv(args.output)
-    print(f"{res!r}\nwrote {args.output}")
+    print(f"{model.describe()}\n{res!r}\nwrote {args.output}")
     if args.figure:
         _figure(res, pl, args.figure)
         print(f"wrote {args.figure}")

@@ -195,6 +195,11 @@ def quantity(name: str, units: Units) -> tuple[str, float]:
         "exit_apoapsis_altitude": ("exit apoapsis altitude", alt),
         "exit_periapsis_altitude": ("exit periapsis altitude", alt),
         "exit_energy": ("exit specific energy", units.energy),
+        # the 3-DOF model's (Metrics3D)
+        "crossrange": ("crossrange", units.downrange),
+        "final_longitude": ("final longitude", deg),
+        "final_latitude": ("final latitude", deg),
+        "final_heading": ("final heading", deg),
     }
     if name in table:
         text, (word, scale) = table[name]
