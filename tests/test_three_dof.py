@@ -538,5 +538,18 @@ def test_corridor_on_the_3dof_model():
         e = je.EntryState3D(120e3, 11000.0, gamma, 0.0, 0.3, 1.2)
         m = je.metrics(EARTH, down, e, interface_altitude=120e3, exit_altitude=120e3)
         assert bool(m.captured) == captured, gamma
+    # a batch of entry points (one heading per element; the latitude broadcast): the
+    # corridors of the single calls
+    both = je.corridor(EARTH, VEHICLE, 120e3, 11000.0, latitude=0.3,
+                       heading=jnp.array([1.2, -1.9]), **CORRIDOR)  # fmt: skip
+    for k, one in enumerate((east, west)):
+        for name in ("overshoot", "undershoot"):
+            assert abs(float(getattr(both, name)[k]) - float(getattr(one, name))) <= tol, name
     with pytest.raises(ValueError, match="latitude"):
         je.corridor(EARTH, VEHICLE, 120e3, 11000.0, latitude=2.0, **CORRIDOR)
+    with pytest.raises(ValueError, match="share one length"):
+        je.corridor(EARTH, VEHICLE, 120e3, 11000.0, latitude=jnp.zeros(2),
+                    heading=jnp.zeros(3), **CORRIDOR)  # fmt: skip
+    with pytest.raises(ValueError, match="leading axis length"):  # 2 speeds, 3 headings
+        je.corridor(EARTH, VEHICLE, 120e3, jnp.array([1.1e4, 1.2e4]), heading=jnp.zeros(3),
+                    **CORRIDOR)  # fmt: skip

@@ -436,20 +436,33 @@ def _batch_value(name: str, value, n: int | None):
     return value, n
 
 
-def _frame(latitude, longitude, heading) -> tuple | None:
-    """The 3-DOF entry point (longitude, latitude, heading) [rad], or None (planar)."""
+def _frame(latitude, longitude, heading) -> tuple[tuple | None, bool]:
+    """The 3-DOF entry point (longitude, latitude, heading) [rad], or None (planar), and
+    whether it is batched (any of them 1-D: all three broadcast to that length)."""
     if latitude is None and longitude is None and heading is None:
-        return None
+        return None, False
     lat = as_float(0.0 if latitude is None else latitude)
     lon = as_float(0.0 if longitude is None else longitude)
     head = as_float(np.pi / 2 if heading is None else heading)
     for name, value in (("latitude", lat), ("longitude", lon), ("heading", head)):
-        if value.ndim != 0:
-            raise ValueError(f"{name} must be a scalar [rad] (shared by the batch)")
+        if value.ndim > 1:
+            raise ValueError(
+                f"{name} must be a scalar [rad] (shared by the batch) or a 1-D array (one "
+                f"per element); got shape {value.shape}"
+            )
     check_range("latitude", lat, -np.pi / 2, np.pi / 2, lo_open=True, hi_open=True)
     check_range("longitude", lon, -np.inf, np.inf)
     check_range("heading", head, -np.inf, np.inf)
-    return (lon, lat, head)
+    sizes = {v.shape[0] for v in (lat, lon, head) if v.ndim == 1}
+    if len(sizes) > 1:
+        raise ValueError(
+            f"latitude, longitude and heading given as arrays must share one length; got "
+            f"lengths {sorted(sizes)}"
+        )
+    if not sizes:
+        return (lon, lat, head), False
+    (n,) = sizes
+    return tuple(jnp.broadcast_to(v, (n,)) for v in (lon, lat, head)), True
 
 
 def corridor(
@@ -539,7 +552,9 @@ def corridor(
             None. The default batches altitude and speed: pass arrays of speeds for a
             corridor against speed; ``(None, 0, 0, 0)`` also batches the vehicle.
         latitude, longitude, heading: the entry point's geocentric latitude, longitude
-            and heading (clockwise from north) [rad], shared by the batch. Giving any of
+            and heading (clockwise from north) [rad]: scalars shared by the batch, or 1-D
+            arrays of the batch length N, one entry point per element (a corridor over a
+            range of latitudes or headings; a scalar among them is broadcast). Giving any of
             them flies every bound on the 3-DOF model over the planet's rotation and J2
             (:class:`~jaxentry.EntryState3D`; defaults 0, 0 and pi/2, due east), full
             lift up or down being bank 0 or 180 deg; the corridor then depends on where
@@ -601,9 +616,13 @@ def corridor(
     n_iter = max(1, math.ceil(math.log2((hi - lo) / (scan_points - 1) / tol_deg)))
     spec = _Spec(limit, options, scan_points, n_iter)
 
-    frame = _frame(latitude, longitude, heading)
+    frame, frame_batched = _frame(latitude, longitude, heading)
     inputs = (planet, vehicle, as_float(entry_altitude), as_float(entry_speed), frame)
-    axes = (*in_axes, None) if isinstance(in_axes, (tuple, list)) else (in_axes,) * 4 + (None,)
+    frame_axis = 0 if frame_batched else None
+    if isinstance(in_axes, (tuple, list)):
+        axes = (*in_axes, frame_axis)
+    else:
+        axes = (in_axes,) * 4 + (frame_axis,)
     mask = batch_mask(inputs, axes)
     batched, shared, n_inputs = split_batch(inputs, axes)
     common = eqx.combine(jtu.tree_map(jnp.asarray, batched), shared)
