@@ -86,3 +86,50 @@ def test_bad_arguments():
     assert je.no_skip_out(1000.0, 1e5).limit == -1000.0
     assert je.max_heat_rate(1e3).metric == "peak_heat_rate"
     assert [k.metric for k in je.final_altitude_window(1.0, 2.0)] == ["final_altitude"] * 2
+
+
+# -- the 3-DOF model: a bank program --------------------------------------------------------
+ENTRY_3D = je.EntryState3D.from_degrees(120e3, 7500.0, -2.0, 0.0, 10.0, 90.0)
+LIFTER = je.Vehicle(aero=je.aero.Constant(0.3, 1.0), area_over_mass=0.008)
+
+
+@pytest.mark.slow
+def test_maximum_crossrange_bank_matches_brute_force_scan():
+    """Maximise the crossrange at a 30 km floor over a constant bank angle (rotating,
+    oblate Earth): the optimum of a scan of the bank, refined by a parabola."""
+    earth = je.planets.EARTH
+
+    @jax.jit
+    @jax.vmap
+    def crossrange(sigma):
+        m = je.metrics(earth, LIFTER, ENTRY_3D, bank=sigma, floor_altitude=30e3)
+        return m.crossrange
+
+    grid = jnp.deg2rad(jnp.linspace(20.0, 80.0, 61))
+    cr = np.asarray(crossrange(grid))
+    i = int(np.argmax(cr))
+    assert 0 < i < len(grid) - 1  # an interior maximum
+    a, b, _ = np.polyfit(np.asarray(grid[i - 1 : i + 2]), cr[i - 1 : i + 2], 2)
+    sigma_scan = -b / (2 * a)
+    res = je.optimise_program(
+        earth, LIFTER, ENTRY_3D, bank=np.deg2rad(30.0), objective="crossrange", maximise=True,
+        floor_altitude=30e3,
+    )  # fmt: skip
+    sigma = float(res.bank.value)
+    assert sigma == pytest.approx(sigma_scan, abs=np.deg2rad(0.02))  # grid spacing 1 deg
+    assert res.objective >= cr.max() - 1e-6 * abs(cr.max())
+    assert res.converged, res.message
+    assert res.vehicle is LIFTER  # the aerodynamics stay fixed with a bank program
+    _, bank_x = res.parameters
+    assert float(bank_x) == sigma
+
+
+def test_lateral_metrics_and_bank_parameters_need_a_3dof_entry():
+    planet, vehicle, entry, _ = je.paper.case(2)
+    with pytest.raises(ValueError, match="3-DOF"):
+        je.optimise_program(planet, vehicle, entry, objective="crossrange", maximise=True)
+    with pytest.raises(ValueError, match="bank_parameters needs a bank"):
+        je.optimise_program(planet, vehicle, entry, bank_parameters=lambda b: b.value)
+    with pytest.raises(ValueError, match="nothing to optimise"):
+        je.optimise_program(je.planets.EARTH, LIFTER, ENTRY_3D, bank=0.5,
+                            bank_parameters=lambda b: ())  # fmt: skip

@@ -31,13 +31,14 @@ from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from ..models._planet import Planet
-from ..models._programs import default_parameters
+from ..models._programs import AbstractSchedule, ConstantSchedule, default_parameters
 from ..models._state import EntryState
+from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import metrics
 from ..solvers._options import SolverOptions, resolve_options
-from ._sensitivity import METRIC_OUTPUTS
+from ._sensitivity import LATERAL_OUTPUTS, METRIC_OUTPUTS
 
 __all__ = [
     "Constraint",
@@ -131,6 +132,7 @@ class OptimiseResult:
         gradient_norm: norm of the scaled Lagrangian gradient at the end (stationarity).
         kkt_residual: the KKT residual at the end (see ``kkt_tol``).
         message: why it stopped.
+        bank: the optimised bank program (3-DOF), or None.
     """
 
     vehicle: Vehicle
@@ -144,17 +146,20 @@ class OptimiseResult:
     gradient_norm: float
     message: str
     kkt_residual: float = float("nan")
+    bank: Any = None
 
 
 def optimise_program(
     planet: Planet,
     vehicle: Vehicle,
-    entry: EntryState,
+    entry: EntryState | EntryState3D,
     *,
     objective: str = "peak_load_factor",
     maximise: bool = False,
     constraints: Sequence[Constraint] = (),
     parameters: Callable[[Any], PyTree] | None = None,
+    bank: AbstractSchedule | Float[ArrayLike, ""] | None = None,
+    bank_parameters: Callable[[Any], PyTree] | None = None,
     method: str = "augmented_lagrangian",
     limits: Limits | None = None,
     options: SolverOptions | None = None,
@@ -180,8 +185,17 @@ def optimise_program(
             :func:`final_speed_window`, :func:`max_load_factor`, :func:`max_heat_rate`,
             :func:`no_skip_out`).
         parameters: ``where``-function from ``vehicle.aero`` to the leaves to optimise
-            (default :func:`jaxentry.programs.default_parameters`); bound them with the
+            (default :func:`jaxentry.programs.default_parameters`; with a ``bank``
+            program the default is to keep the aerodynamics fixed); bound them with the
             smooth transforms of :mod:`jaxentry.programs`.
+        bank: for a 3-DOF entry (:class:`~jaxentry.EntryState3D`), the bank program (a
+            schedule of :mod:`jaxentry.programs`, or a constant angle [rad]), whose
+            leaves are optimised too: the objective and constraints may then be the
+            lateral metrics (``"crossrange"``, ``"final_latitude"``, ...).
+        bank_parameters: ``where``-function from the bank program to the leaves to
+            optimise (default: its :func:`~jaxentry.programs.default_parameters`, e.g.
+            a constant's value, a schedule's knot values, the reversal switch points);
+            ``lambda b: ()`` keeps the bank program fixed.
         method: ``"augmented_lagrangian"`` or ``"penalty"`` (quadratic, growing weight).
         limits: a :class:`jaxentry.Limits`, or its fields as keywords
             (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
@@ -213,8 +227,28 @@ def optimise_program(
     if not penalty > 0:
         raise ValueError(f"penalty must be > 0; got {penalty}")
     cons = tuple(constraints)
-    where = default_parameters if parameters is None else parameters
-    x0, unravel = ravel_pytree(where(vehicle.aero))
+    if not isinstance(entry, EntryState3D):
+        lateral = [m for m in (objective, *(c.metric for c in cons)) if m in LATERAL_OUTPUTS]
+        if lateral:
+            raise ValueError(
+                f"{lateral[0]!r} is a metric of the 3-DOF model: give an EntryState3D entry "
+                "(and a bank program, bank=)"
+            )
+    if bank is not None and not isinstance(bank, AbstractSchedule):
+        bank = ConstantSchedule(bank)  # a constant angle: its value is a parameter
+    if bank is None and bank_parameters is not None:
+        raise ValueError("bank_parameters needs a bank program (bank=, a 3-DOF entry)")
+    if parameters is not None:
+        where = parameters
+    elif bank is None:
+        where = default_parameters
+    else:
+        where = lambda aero: ()  # noqa: E731 - a bank program: the aerodynamics stay fixed
+    bank_where = default_parameters if bank_parameters is None else bank_parameters
+    start = (where(vehicle.aero), () if bank is None else bank_where(bank))
+    x0, unravel = ravel_pytree(start)
+    if x0.size == 0:
+        raise ValueError("nothing to optimise: parameters and bank_parameters select no leaves")
     opts = resolve_options(options, {}, "optimise_program")
     opts_fwd = opts.replace(adjoint=diffrax.ForwardMode())
     lim = resolve_limits(
@@ -225,9 +259,19 @@ def optimise_program(
     )  # fmt: skip
     sign = -1.0 if maximise else 1.0
 
+    def rebuilt(x):
+        """The vehicle and bank program with the parameters ``x``."""
+        aero_x, bank_x = unravel(x)
+        v, b = vehicle, bank
+        if jax.tree_util.tree_leaves(start[0]):
+            v = eqx.tree_at(lambda v: where(v.aero), vehicle, aero_x)
+        if bank is not None and jax.tree_util.tree_leaves(start[1]):
+            b = eqx.tree_at(bank_where, bank, bank_x)
+        return v, b
+
     def values(x, o):
-        v = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
-        m = metrics(planet, v, entry, options=o, limits=lim)
+        v, b = rebuilt(x)
+        m = metrics(planet, v, entry, bank=b, options=o, limits=lim)
         g = jnp.stack([c.g(m) for c in cons]) if cons else jnp.zeros(0)
         return jnp.concatenate([jnp.atleast_1d(getattr(m, objective)), g])
 
@@ -305,10 +349,12 @@ def optimise_program(
                 "violation": float(max(gv, 0.0)),
             }
         )
-    fitted = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(jnp.asarray(x)))
+    fitted, fitted_bank = rebuilt(jnp.asarray(x))
+    aero_x, bank_x = unravel(jnp.asarray(x))
     return OptimiseResult(
         vehicle=fitted,
-        parameters=unravel(jnp.asarray(x)),
+        # the aero leaves (as before), or with a bank program (aero, bank) leaves
+        parameters=aero_x if bank is None else (aero_x, bank_x),
         objective=float(y[0]),
         constraints=rows,
         feasible=all(r["holds"] for r in rows),
@@ -318,6 +364,7 @@ def optimise_program(
         gradient_norm=float(gnorm),
         message=message,
         kkt_residual=float(kkt),
+        bank=fitted_bank,
     )
 
 
