@@ -23,10 +23,15 @@ The entries go in by ``EntryState3D.to_inertial(planet, 0)`` and the states come
 with the longitude and heading unwrapped from the entry's values to be continuous, as
 ``Trajectory3D`` gives them.
 
-Mode: one scalar ``taylor_adaptive`` and a Python loop of ``propagate_grid`` over the entries
-(state and time re-set for each); it measured the fastest on the 2-core machine it was written
-on, against ``taylor_adaptive_batch`` (SIMD batch of ``hy.recommended_simd_size()`` lanes) and
-``ensemble_propagate_grid`` (threads). See ``python _heyoka_three_dof.py`` for the figures.
+Mode: ``taylor_adaptive_batch`` with ``hy.recommended_simd_size()`` lanes (4 with AVX2), a Python
+loop of ``propagate_grid`` over the entries in groups of that many (state and time re-set for
+each; the last group padded). On the 2-core machine it was written on, it was about twice as fast
+as a loop over one scalar ``taylor_adaptive``, and ``ensemble_propagate_grid(_batch)`` (threads)
+was 7-60 times slower than either (it deep-copies the integrator per trajectory, and the 2 cores
+leave little to share). ``compact_mode=False`` (the Taylor decomposition unrolled) solves about
+2x faster than the default ``True`` for a longer cold LLVM build (0.5-1.7 s against 0.4-0.7 s).
+Build times are cold: the memory cache is cleared and heyoka 7's disk cache (``~/.cache/heyoka``,
+on by default; a warm build takes ~0.02 s) is off while building.
 
 Ground: a terminal event at zero altitude stops an entry that reaches the surface before the last
 time; its later rows are NaN (the benchmark's entries all stay in flight to 200 s).
@@ -96,18 +101,20 @@ def _system(p: dict, bank: float):
     ax = half_rho_v * (up * (v2 * x - rw * wx) + side * cx - p["cd"] * wx)
     ay = half_rho_v * (up * (v2 * y - rw * wy) + side * cy - p["cd"] * wy)
     az = half_rho_v * (up * (v2 * z - rw * wz) + side * cz - p["cd"] * wz)
-    ground = hy.t_event(r2 - 1.0, direction=hy.event_direction.negative)
+    ground = hy.t_event_batch(r2 - 1.0, direction=hy.event_direction.negative)
     rhs = [vx, vy, vz, gx + ax, gy + ay, gz + az]
-    return list(zip((x, y, z, vx, vy, vz), rhs)), ground
+    return list(zip((x, y, z, vx, vy, vz), rhs, strict=True)), ground
 
 
 def build(planet, vehicle, bank, rtol: float, compact_mode: bool = True):
-    """The heyoka integrator (LLVM-compiled once) and the scales dict."""
+    """The batch integrator (LLVM-compiled once; ``hy.recommended_simd_size()`` lanes) and the
+    scales dict."""
     p = _params(planet, vehicle)
     sys_, ground = _system(p, float(bank))
-    ta = hy.taylor_adaptive(
+    lanes = hy.recommended_simd_size()
+    ta = hy.taylor_adaptive_batch(
         sys_,
-        [1.1, 0.0, 0.0, 0.0, 1.0, 0.0],
+        np.tile([[1.1], [0.0], [0.0], [0.0], [1.0], [0.0]], (1, lanes)),
         tol=float(rtol),
         compact_mode=compact_mode,
         t_events=[ground],
@@ -137,27 +144,37 @@ def heyoka_states(
     ``Trajectory3D``); NaN rows after an entry reaches the ground. ``build_seconds``: constructing
     the integrator (LLVM JIT, once); ``solve_seconds``: propagating all n entries.
     """
-    hy.llvm_state.clear_memcache()  # time a real compilation, not heyoka's in-memory cache
-    t0 = time.perf_counter()
-    ta, p = build(planet, vehicle, bank, rtol, compact_mode)
-    build_s = time.perf_counter() - t0
+    # time a real compilation: not heyoka's in-memory cache, nor its disk cache (~/.cache/heyoka,
+    # on by default in heyoka 7, which makes a second process's build ~0.02 s)
+    disk = hy.llvm_state.get_diskcache_enabled()
+    hy.llvm_state.set_diskcache_enabled(False)
+    hy.llvm_state.clear_memcache()
+    try:
+        t0 = time.perf_counter()
+        ta, p = build(planet, vehicle, bank, rtol, compact_mode)
+        build_s = time.perf_counter() - t0
+    finally:
+        hy.llvm_state.set_diskcache_enabled(disk)
 
     pos, vel = entries.to_inertial(planet, 0.0)
     y0 = np.concatenate([np.asarray(pos) / p["R"], np.asarray(vel) / p["V"]], axis=1)
     times = np.asarray(times, dtype=float)
     grid = np.concatenate([[0.0], times / p["T"]])  # propagate_grid starts at the current time
-    n, m = y0.shape[0], times.size
-    out = np.full((n, m, 6), np.nan)
+    n, m, lanes = y0.shape[0], times.size, ta.batch_size
+    y0 = np.concatenate([y0, np.repeat(y0[-1:], -n % lanes, axis=0)])  # whole batches
+    grid = np.repeat(grid[:, None], lanes, axis=1)
+    out = np.empty((y0.shape[0], m, 6))
 
     t0 = time.perf_counter()
-    for i in range(n):
-        ta.state[:] = y0[i]
-        ta.time = 0.0
-        res = ta.propagate_grid(grid)
-        rows = res[-1][1:]  # fewer rows when the ground event (or a failure) stopped it
-        out[i, : len(rows)] = rows
+    for i in range(0, y0.shape[0], lanes):
+        ta.state[:] = y0[i : i + lanes].T
+        ta.set_time(0.0)
+        ta.reset_cooldowns()  # a previous batch's ground event must not mute this one's
+        # (len(grid), 6, lanes); a lane stopped by the ground event has NaN rows after it
+        out[i : i + lanes] = ta.propagate_grid(grid)[-1][1:].transpose(2, 0, 1)
     solve_s = time.perf_counter() - t0
 
+    out = out[:n]
     ok = ~np.isnan(out[..., 0])
     st = je.EntryState3D.from_inertial(
         planet,
@@ -208,6 +225,16 @@ def _check() -> None:
         kind = "rel" if k in (0, 1) else "abs rad"
         print(f"  {name:18s} max diff {diff.max():.2e} ({kind})")
     assert worst < 1e-7, worst
+
+    two = np.ones(2)
+    steep = je.EntryState3D.from_degrees(
+        120e3 * two, 7000 * two, [-40.0, -2.0], 0 * two, 0 * two, 0 * two
+    )
+    states, _, _ = heyoka_states(PLANET, VEHICLE, steep, BANK, np.array([100.0, 400.0]), 1e-10)
+    assert np.isnan(states[0, 1]).all() and np.isfinite(states[:, 0]).all()  # -40 deg: landed
+    assert np.isfinite(states[1]).all()
+    print(f"ground: a -40 deg entry stops by the event, NaN after (a -2 deg one flies on to "
+          f"{states[1, 1, 0] / 1e3:.1f} km at 400 s)")  # fmt: skip
 
     big = entries(2000)
     for rtol in (1e-8, 1e-10):

@@ -12,8 +12,13 @@ and 200 s) solved by:
   loop over a subset.
 
 Each at rtol 1e-8 and 1e-10 (jaxentry: the dimensionless state, atol = rtol / 100; scipy:
-rtol with atol = rtol scaled by R and sqrt(mu/R)). heyoka has no 3-DOF model here yet
-(not measured). Run: ``python benchmarks/three_dof.py [n]`` (default n = 2,000).
+rtol with atol = rtol scaled by R and sqrt(mu/R)); and by
+
+* heyoka: its Taylor integrator (``taylor_adaptive_batch``, 4 lanes, ``compact_mode=False``,
+  the faster to run) in the inertial Cartesian frame (``_heyoka_three_dof.py``), one
+  tolerance ``tol = rtol``, its LLVM build timed apart (its disk cache off).
+
+Run: ``python benchmarks/three_dof.py [n]`` (default n = 2,000).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from _common import timed, write
+from _heyoka_three_dof import heyoka_states  # noqa: E402 (the benchmarks folder)
 
 import jaxentry as je
 
@@ -70,6 +76,8 @@ def jax_rates(batch, rtol: float) -> dict:
             "first_call_s (compilation included)": first,
             "reached_fraction": float(np.mean(np.asarray(res.reached))),
         }
+        if name == "three_dof":
+            out["_three_dof_states"] = res  # for the comparison with heyoka (not written)
     out["three_dof_over_planar"] = (
         out["three_dof"]["us_per_trajectory"] / out["planar"]["us_per_trajectory"]
     )
@@ -92,6 +100,24 @@ def scipy_rate(batch, rtol: float, m: int) -> dict:
     return {"us_per_trajectory": 1e6 * (time.perf_counter() - t0) / m, "trajectories": m}
 
 
+def heyoka_rate(batch, rtol: float, reference) -> dict:
+    """heyoka on the whole batch, and its largest difference from jaxentry's 3-DOF states
+    at the same tolerance (altitude and speed relative, angles absolute [rad])."""
+    states, build, solve = heyoka_states(
+        PLANET, VEHICLE, batch, BANK, np.asarray(TIMES), rtol, compact_mode=False
+    )
+    n = int(batch.altitude.shape[0])
+    keys = ("altitude", "speed", "flight_path_angle", "longitude", "latitude", "heading")
+    ours = np.stack([np.asarray(getattr(reference, k)) for k in keys], -1)
+    diff = np.abs(states - ours)
+    diff[..., :2] /= np.abs(ours[..., :2])
+    return {
+        "us_per_trajectory": 1e6 * solve / n,
+        "build_s": build,
+        "max_difference_from_three_dof": float(np.nanmax(diff)),
+    }
+
+
 def main() -> None:
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
     batch = entries(n)
@@ -99,6 +125,10 @@ def main() -> None:
     for rtol in (1e-8, 1e-10):
         r = jax_rates(batch, rtol)
         r["scipy_dop853"] = scipy_rate(batch, rtol, m=20)
+        r["heyoka"] = heyoka_rate(batch, rtol, r.pop("_three_dof_states"))
+        r["three_dof_over_heyoka"] = (
+            r["three_dof"]["us_per_trajectory"] / r["heyoka"]["us_per_trajectory"]
+        )
         r["scipy_over_three_dof"] = (
             r["scipy_dop853"]["us_per_trajectory"] / r["three_dof"]["us_per_trajectory"]
         )
@@ -106,7 +136,10 @@ def main() -> None:
         print(f"rtol {rtol:g}: 3-DOF {r['three_dof']['us_per_trajectory']:.1f} us/traj, "
               f"planar {r['planar']['us_per_trajectory']:.1f}, scipy "
               f"{r['scipy_dop853']['us_per_trajectory']:.0f} "
-              f"({r['scipy_over_three_dof']:.0f}x the 3-DOF)")  # fmt: skip
+              f"({r['scipy_over_three_dof']:.0f}x the 3-DOF), heyoka "
+              f"{r['heyoka']['us_per_trajectory']:.1f} (build {r['heyoka']['build_s']:.1f} s; "
+              f"3-DOF {r['three_dof_over_heyoka']:.1f}x it; max difference "
+              f"{r['heyoka']['max_difference_from_three_dof']:.1e})")  # fmt: skip
     print(write("three_dof", results))
 
 
