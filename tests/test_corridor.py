@@ -163,7 +163,6 @@ def test_entry_bounds_satisfy_their_definitions_to_1e_6_deg(entry, flights, case
     np.testing.assert_allclose(n[1], N_MAX, rtol=1e-7)
 
 
-@pytest.mark.slow
 def test_batch_over_ballistic_coefficient_and_speed(entry):
     """Sub-circular entries have no overshoot bound (NaN with its status, not an error);
     every element uses its own vehicle (the heavy one's bounds, checked against their
@@ -256,6 +255,7 @@ def test_several_sign_changes_give_the_bound_the_definition_asks_for(ballistic, 
     assert B_FINE[changes[1]] - B_FINE[changes[0]] > 0.15
 
 
+@pytest.mark.slow
 def test_one_sign_change_gives_the_plain_bisection_result_to_1e_7_deg(
     entry, capture, ballistic, plain
 ):
