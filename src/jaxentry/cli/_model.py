@@ -10,6 +10,8 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
+from ..models._state import EntryState
+from ..models._state_3d import EntryState3D
 from . import _checks as check
 
 # the 3-DOF flags and their defaults (None on the parser: "not given", so that the planar
@@ -54,9 +56,6 @@ class ModelSetup:
 
     def entry(self, altitude, speed, angle_deg):
         """The entry states (planar or 3-DOF) at ``altitude``, speeds and angles [deg]."""
-        from ..models._state import EntryState
-        from ..models._state_3d import EntryState3D
-
         if not self.three_dof:
             return EntryState.from_degrees(altitude, speed, angle_deg)
         shape = np.shape(speed)
@@ -90,8 +89,8 @@ def model_setup(args: argparse.Namespace, planet) -> ModelSetup:
             flag = "--" + given[0].replace("_", "-")
             raise ValueError(f"{flag} is for --model 3dof (the planar model has no {given[0]})")
         return ModelSetup(planet, False)
-    vals = {k: getattr(args, k, None) for k in _DEFAULTS_3DOF}
-    vals = {k: (d if vals[k] is None else vals[k]) for k, d in _DEFAULTS_3DOF.items()}
+    vals = {k: d if getattr(args, k, None) is None else getattr(args, k)
+            for k, d in _DEFAULTS_3DOF.items()}  # fmt: skip
     lat = check.within("--latitude", vals["latitude"], -89.9, 89.9, "deg")
     lon = check.within("--longitude", vals["longitude"], -360.0, 360.0, "deg")
     head = check.within("--heading", vals["heading"], -360.0, 360.0, "deg")
