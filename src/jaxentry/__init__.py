@@ -50,6 +50,7 @@ from .solvers._trajectory import SeriesDiagnostics, Trajectory
 from .solvers._trajectory_3d import Trajectory3D
 from .studies._corridor import Corridor, CorridorLimit, corridor
 from .studies._fit import FitResult, FitTarget, fit_lift_program
+from .studies._grid import Grid
 from .studies._optimise import (
     Constraint,
     OptimiseResult,
@@ -69,7 +70,7 @@ from .studies._sensitivity import (
     sensitivities,
     set_parameters,
 )
-from .studies._sweep import MetricsFn, SweepResult, sweep
+from .studies._sweep import MetricsFn, SweepResult, SweepRun, sweep
 
 try:  # the version is written once, in pyproject.toml
     __version__ = _metadata.version("jaxentry")
@@ -86,6 +87,8 @@ __all__ = [
     "MetricsOptions",
     "Outcome",
     "SweepResult",
+    "SweepRun",
+    "Grid",
     "FitResult",
     "FitTarget",
     "Planet",

@@ -14,12 +14,11 @@ after every call.
 
 from __future__ import annotations
 
-import csv
 import functools
+import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any
 
 import equinox as eqx
 import jax
@@ -29,8 +28,6 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
-from ..core._display import code_names, to_pandas
-from ..core._status import Outcome, Status
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._programs import AbstractSchedule, ConstantSchedule
@@ -42,10 +39,14 @@ from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import state_model
+from ._grid import Grid, grid_point
+from ._processes import layout
 from ._progress import Progress
 from ._stragglers import DEFAULT_FIRST_PASS_STEPS, OptionsBudget, budget_of, run_passes
+from ._stream import ChunkJob, SweepRun, check_chunk_size
+from ._sweep_result import SweepResult
 
-__all__ = ["sweep", "SweepResult", "MetricsFn", "split_batch"]
+__all__ = ["sweep", "SweepResult", "SweepRun", "MetricsFn", "split_batch"]
 
 
 class MetricsFn(eqx.Module):
@@ -132,6 +133,8 @@ def split_batch(tree: PyTree, in_axes: PyTree) -> tuple[PyTree, PyTree, int | No
         return batched, shared, None
 
     def bcast(x):
+        if isinstance(x, Grid):  # lazy rows, computed chunk by chunk
+            return x
         # traced leaves (under jax.grad of a corridor) stay traced; the rest go to numpy
         xp = jnp if isinstance(x, jax.core.Tracer) else np
         x = xp.asarray(x)
@@ -169,136 +172,6 @@ def _sharded_kernel(fn, shared, xs, batch_size: int, mesh: Mesh):
     return jtu.tree_map(lambda y: y.reshape((-1,) + y.shape[2:]), out)
 
 
-# -- results -------------------------------------------------------------------------------
-
-
-def _names(tree, prefix: str) -> list[tuple[str, Any]]:
-    out = []
-    for path, leaf in jtu.tree_flatten_with_path(tree)[0]:
-        name = prefix + jtu.keystr(path, simple=True, separator=".")
-        out.append((name, leaf))
-    return out
-
-
-class SweepResult:
-    """Results of :func:`sweep`, on the host.
-
-    Attributes:
-        outputs: the per-trajectory function's output pytree (a :class:`Metrics` by
-            default) with numpy leaves of leading length N.
-        inputs: the batched inputs (planet, vehicle, entry) as a pytree with numpy leaves of
-            leading length N (shared leaves are None).
-        n: number of trajectories.
-        seconds: wall time of the sweep (compilation included).
-        two_pass: :class:`~jaxentry.studies._stragglers.TwoPass` (the first pass's budget,
-            the elements re-run with the full budget and the lanes that took), or None
-            for a single pass.
-    """
-
-    def __init__(self, outputs, inputs, n: int, seconds: float, two_pass=None):
-        self.outputs = outputs
-        self.inputs = inputs
-        self.n = n
-        self.seconds = seconds
-        self.two_pass = two_pass
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: every batched scalar input, then every scalar output."""
-        cols: dict[str, np.ndarray] = {}
-        planet, vehicle, entry = self.inputs
-        for prefix, tree in (("planet.", planet), ("vehicle.", vehicle), ("entry.", entry)):
-            for name, leaf in _names(tree, prefix):
-                if np.ndim(leaf) == 1:
-                    cols[name] = np.asarray(leaf)
-        if isinstance(entry, (EntryState, EntryState3D)) and np.ndim(entry.flight_path_angle) == 1:
-            cols["entry.flight_path_angle_deg"] = np.rad2deg(entry.flight_path_angle)
-        out = self.outputs
-        if isinstance(out, eqx.Module):
-            items = [(k, v) for k, v in vars(out).items()]
-        else:
-            items = _names(out, "")
-        for name, leaf in items:
-            if leaf is not None and np.ndim(leaf) == 1:
-                cols[name] = np.asarray(leaf)
-        if "status" in cols:
-            cols["status_name"] = code_names(cols["status"], Status).astype(str)
-        if "outcome" in cols and isinstance(out, Metrics):
-            cols["outcome_name"] = code_names(cols["outcome"], Outcome).astype(str)
-        return cols
-
-    def rows(self) -> list[dict]:
-        """One dict per trajectory (for :func:`jaxentry.cli._output.render`)."""
-        cols = self.columns()
-        keys = list(cols)
-        return [{k: cols[k][i].item() for k in keys} for i in range(self.n)]
-
-    def to_pandas(self):
-        """:meth:`columns` as a ``pandas.DataFrame``, one row per trajectory (``tables``)."""
-        return to_pandas(self.columns())
-
-    def to_xarray(self, grid: Mapping[str, ArrayLike] | None = None):
-        """:meth:`columns` as an ``xarray.Dataset`` (needs the ``tables`` extra).
-
-        Arguments:
-            grid: for a gridded sweep, the grid's axes in order, name -> 1-D coordinate
-                values, with the batch laid out in C order (the last axis fastest: what
-                ``np.meshgrid(a, b, indexing="ij")`` then ``ravel()`` gives). Their sizes'
-                product must be ``n``. Default: one ``trajectory`` dimension.
-
-        Returns:
-            A Dataset with one variable per column, shaped by ``grid``.
-
-        Raises:
-            ValueError: if the grid's sizes do not multiply to ``n``.
-        """
-        try:
-            import xarray as xr
-        except ImportError as err:  # pragma: no cover - depends on the environment
-            raise ImportError(
-                'to_xarray() needs xarray, which is not installed: pip install "jaxentry[tables]"'
-            ) from err
-        if grid is None:
-            grid = {"trajectory": np.arange(self.n)}
-        axes = {k: np.asarray(v).reshape(-1) for k, v in grid.items()}
-        shape = tuple(a.size for a in axes.values())
-        if int(np.prod(shape, dtype=int)) != self.n:
-            raise ValueError(
-                f"grid: the sizes {dict(zip(axes, shape, strict=True))} multiply to "
-                f"{int(np.prod(shape, dtype=int))}, not to the sweep's n = {self.n}"
-            )
-        dims = tuple(axes)
-        data = {k: (dims, np.asarray(v).reshape(shape)) for k, v in self.columns().items()}
-        return xr.Dataset(data, coords=axes)
-
-    def to_csv(self, path) -> None:
-        """Write :meth:`columns` as CSV (one row per trajectory), streaming."""
-        cols = self.columns()
-        keys = list(cols)
-        with open(path, "w", newline="") as f:
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow(keys)
-            for i in range(self.n):
-                w.writerow([_cell(cols[k][i]) for k in keys])
-
-    def __repr__(self) -> str:
-        st = getattr(self.outputs, "status", None)
-        extra = ""
-        if st is not None:
-            codes, counts = np.unique(np.asarray(st), return_counts=True)
-            extra = "; " + ", ".join(
-                f"{name}: {k}" for name, k in zip(code_names(codes, Status), counts, strict=True)
-            )
-        return f"SweepResult({self.n} trajectories in {self.seconds:.2f} s{extra})"
-
-
-def _cell(x):
-    if isinstance(x, np.floating | float):
-        return repr(float(x))
-    if isinstance(x, np.generic):
-        return x.item()
-    return x
-
-
 # -- the sweep -----------------------------------------------------------------------------
 
 
@@ -322,8 +195,13 @@ def sweep(
     min_speed: Float[ArrayLike, ""] | None = None,
     max_time: Float[ArrayLike, ""] | None = None,
     first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
+    grid: Mapping[str, ArrayLike] | None = None,
+    out: str | os.PathLike | None = None,
+    resume: bool = False,
+    chunk_size: int | None = None,
+    format: str = "npz",
     **option_kwargs,
-) -> SweepResult:
+) -> SweepResult | SweepRun:
     """Evaluate metrics (or ``fn``) over a batch of entry states and vehicles.
 
     Arguments:
@@ -397,48 +275,89 @@ def sweep(
                          "fn, give them to fn itself")  # fmt: skip
     elif not isinstance(fn, eqx.Module):
         fn = _Static(fn)
+    grid_axes = None
+    if grid is not None:
+        fn, grid_axes = _gridded(fn, grid, planet, vehicle, entry, in_axes)
+        entry, in_axes = grid_axes, (None, None, 0)
     batched, shared, n = split_batch((planet, vehicle, entry), in_axes)
     if n is None:
         raise ValueError("nothing to sweep: no batched leaf has a leading axis (see in_axes)")
-    devices = list(jax.devices() if devices is None else devices)
-    n_dev = len(devices)
-    per_call = batch_size * chunks_per_call * n_dev
-    n_calls = -(-n // per_call)  # of the first pass
+    index, count = layout()
+    if devices is None:
+        devices = jax.local_devices() if count > 1 else jax.devices()
+    devices = list(devices)
+    calls = _Calls(shared, batch_size, chunks_per_call, devices)
+    n_calls = -(-n // calls.per_call)  # of the first pass
     show = progress if progress is not None else (n_calls > 1 and sys.stderr.isatty())
-    bar = Progress(n, bool(show))
-    mesh = Mesh(np.array(devices), ("batch",)) if n_dev > 1 else None
-    if mesh is not None:
-        shard_in = NamedSharding(mesh, PartitionSpec("batch"))
+    budget = OptionsBudget(fn) if isinstance(fn, MetricsFn) else budget_of(fn)
+    if out is None and count == 1:
+        calls.bar = Progress(n, bool(show))
+        host_out, treedef, two_pass = run_passes(
+            calls, fn, budget, batched, n, first_pass_steps, batch_size
+        )
+        outputs = jtu.tree_unflatten(treedef, host_out)
+        return SweepResult(outputs, batched, n, time.perf_counter() - t_start,
+                           two_pass=two_pass, grid=grid_axes)  # fmt: skip
+    chunk_size = check_chunk_size(chunk_size, batch_size, calls.per_call)
+    job = ChunkJob(calls, fn, budget, batched, shared, n, chunk_size, first_pass_steps,
+                   batch_size, bool(show))  # fmt: skip
+    if out is None:  # several processes, results gathered in memory
+        leaves, treedef, two_pass = job.gather(index, count)
+        outputs = jtu.tree_unflatten(treedef, leaves)
+        return SweepResult(outputs, batched, n, time.perf_counter() - t_start,
+                           two_pass=two_pass, grid=grid_axes)  # fmt: skip
+    return job.stream(out, resume=resume, format=format, index=index, count=count,
+                      t_start=t_start, grid=grid_axes)  # fmt: skip
 
-    def run(fn_, part, m, compact):
-        # fixed-size calls over the m elements of part; the second pass of a two-pass
-        # sweep (compact) calls one chunk per device, so its few elements fill whole chunks
-        size = batch_size * n_dev if compact else per_call
+
+def _gridded(fn, grid, planet, vehicle, entry, in_axes):
+    if (
+        jtu.tree_leaves(eqx.filter(in_axes, lambda a: a == 0))
+        and split_batch((planet, vehicle, entry), in_axes)[2] is not None
+    ):
+        raise ValueError("grid: the inputs must be scalars (every batched value goes in the "
+                         "grid, name -> values)")  # fmt: skip
+    return grid_point(fn, grid, planet, vehicle, entry)
+
+
+class _Calls:
+    """Fixed-size compiled calls over a batched pytree (the sweep's inner loop).
+
+    ``calls(fn, part, m, compact)`` evaluates ``fn`` over the m elements of ``part`` in
+    calls of ``batch_size * chunks_per_call * n_devices`` (the second pass of a two-pass
+    sweep, ``compact``, in calls of one chunk per device, so its few elements fill whole
+    chunks) and returns (host output leaves, treedef, lanes run). ``bar`` (a
+    :class:`Progress`) is told the finished count plus ``offset``.
+    """
+
+    def __init__(self, shared, batch_size: int, chunks_per_call: int, devices):
+        self.shared, self.batch_size, self.devices = shared, batch_size, devices
+        self.n_dev = len(devices)
+        self.per_call = batch_size * chunks_per_call * self.n_dev
+        self.mesh = Mesh(np.array(devices), ("batch",)) if self.n_dev > 1 else None
+        self.bar: Progress | None = None
+        self.offset = 0
+
+    def __call__(self, fn_, part, m, compact):
+        size = self.batch_size * self.n_dev if compact else self.per_call
         host_out, treedef = None, None
         for c in range(-(-m // size)):
             lo, hi = c * size, min((c + 1) * size, m)
             xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=size), part)
-            if mesh is None:
-                out = _kernel(fn_, shared, jtu.tree_map(jnp.asarray, xs), batch_size)
+            if self.mesh is None:
+                out = _kernel(fn_, self.shared, jtu.tree_map(jnp.asarray, xs), self.batch_size)
             else:
-                xs = jax.device_put(xs, shard_in)
-                out = _sharded_kernel(fn_, shared, xs, batch_size, mesh)
+                xs = jax.device_put(xs, NamedSharding(self.mesh, PartitionSpec("batch")))
+                out = _sharded_kernel(fn_, self.shared, xs, self.batch_size, self.mesh)
             leaves, treedef = jtu.tree_flatten(out)
             leaves = [np.asarray(a)[: hi - lo] for a in leaves]
             if host_out is None:
                 host_out = [np.empty((m,) + a.shape[1:], a.dtype) for a in leaves]
             for dst, src in zip(host_out, leaves, strict=True):
                 dst[lo:hi] = src
-            if not compact:
-                bar.update(hi)
+            if not compact and self.bar is not None:
+                self.bar.update(self.offset + hi)
         return host_out, treedef, -(-m // size) * size
-
-    budget = OptionsBudget(fn) if isinstance(fn, MetricsFn) else budget_of(fn)
-    host_out, treedef, two_pass = run_passes(
-        run, fn, budget, batched, n, first_pass_steps, batch_size
-    )
-    outputs = jtu.tree_unflatten(treedef, host_out)
-    return SweepResult(outputs, batched, n, time.perf_counter() - t_start, two_pass=two_pass)
 
 
 def _padded(x, lo: int, hi: int, size: int) -> np.ndarray:

@@ -1,0 +1,136 @@
+"""Sweeps across processes and streamed to disk (issue 14's must-shows).
+
+- 2 and 4 local CPU processes under ``jax.distributed`` (loopback) run a 20,000-trajectory
+  sweep, gathered in memory and streamed to a shared directory: their outputs equal the
+  single-process sweep's bit for bit.
+- A streamed sweep killed with SIGKILL partway and resumed gives exactly the
+  uninterrupted run's outputs: no missing or duplicated rows.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import jax.tree_util as jtu
+import numpy as np
+import pytest
+
+import jaxentry as je
+
+HERE = Path(__file__).resolve().parent
+WORKER = HERE / "distributed_worker.py"
+pytestmark = pytest.mark.slow
+
+
+def _port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The single-process, in-memory sweep's output leaves."""
+    import distributed_worker  # noqa: PLC0415
+
+    planet, veh, entry = distributed_worker.problem()
+    res = je.sweep(planet, veh, entry, **distributed_worker.OPTIONS)
+    assert res.n == 20_000
+    return [np.asarray(a) for a in jtu.tree_leaves(res.outputs)]
+
+
+def _leaves(path) -> list[np.ndarray]:
+    with np.load(path) as z:
+        return [z[f"leaf{i}"] for i in range(len(z.files))]
+
+
+def _assert_identical(got, want):
+    assert len(got) == len(want)
+    for a, b in zip(got, want, strict=True):
+        assert a.shape == b.shape and a.dtype == b.dtype
+        np.testing.assert_array_equal(a, b)  # NaNs in the same places count as equal
+
+
+def _launch(count, tmp_path, out=None, chunk=1024):
+    port = _port()
+    procs, results, logs = [], [], []
+    for i in range(count):
+        res, log = tmp_path / f"p{i}.npz", tmp_path / f"p{i}.log"
+        args = [sys.executable, str(WORKER), str(port), str(count), str(i), str(res)]
+        if out is not None:
+            args += [str(out), str(chunk)]
+        with open(log, "w") as f:  # a file, not a pipe: a full pipe would stall the process
+            procs.append(subprocess.Popen(args, stdout=f, stderr=subprocess.STDOUT))
+        results.append(res)
+        logs.append(log)
+    for p in procs:
+        p.wait(timeout=600)
+    texts = [log.read_text() for log in logs]
+    for p, text in zip(procs, texts, strict=True):
+        assert p.returncode == 0, text[-3000:]
+    return results, texts
+
+
+@pytest.mark.parametrize("count, streamed", [(2, False), (4, True)])
+def test_processes_equal_one_process(count, streamed, tmp_path, reference):
+    out = tmp_path / "out" if streamed else None
+    results, logs = _launch(count, tmp_path, out=out)
+    for res in results:  # every process holds the whole result
+        _assert_identical(_leaves(res), reference)
+    if streamed:
+        # the chunks were shared out round robin: every process its own, none twice
+        n_chunks = -(-20_000 // 1024)
+        for i, log in enumerate(logs):
+            line = next(x for x in log.splitlines() if x.startswith("chunks: "))
+            assert line == f"chunks: {list(range(i, n_chunks, count))}"
+        files = sorted(p.name for p in (out / "chunks").iterdir())
+        assert files == [f"{k:06d}.npz" for k in range(-(-20_000 // 1024))]
+        assert all("20000 computed, 0 resumed, 0 failed" in log for log in logs), logs
+
+
+def test_killed_sweep_resumes_bit_for_bit(tmp_path, reference):
+    out = tmp_path / "out"
+    chunks = out / "chunks"
+    n_chunks = -(-20_000 // 256)
+    args = [sys.executable, str(WORKER), "0", "1", "0", str(tmp_path / "killed.npz"),
+            str(out), "256"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    try:
+        while True:
+            done = len(list(chunks.glob("*.npz"))) if chunks.exists() else 0
+            if done >= 3:
+                break
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.monotonic() - t0 < 300
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    written = len(list(chunks.glob("*.npz")))
+    assert 3 <= written < n_chunks, "killed too late to test resuming"
+
+    import distributed_worker  # noqa: PLC0415
+
+    planet, veh, entry = distributed_worker.problem()
+    with pytest.raises(FileExistsError, match="resume=True"):
+        je.sweep(planet, veh, entry, chunk_size=256, out=out, **distributed_worker.OPTIONS)
+    run = je.sweep(planet, veh, entry, chunk_size=256, out=out, resume=True,
+                   **distributed_worker.OPTIONS)  # fmt: skip
+    assert run.resumed >= 3 * 256 and run.computed > 0 and run.failed_rows == 0
+    assert run.resumed + run.computed == 20_000
+    assert run.complete
+    res = run.load()
+    assert res.n == 20_000
+    _assert_identical([np.asarray(a) for a in jtu.tree_leaves(res.outputs)], reference)
+    # no duplicate or missing rows: one file per chunk, each of its chunk's length
+    files = sorted(chunks.glob("*.npz"))
+    assert [f.name for f in files] == [f"{k:06d}.npz" for k in range(n_chunks)]
+    assert sum(np.load(f)["leaf0"].shape[0] for f in files) == 20_000
