@@ -104,6 +104,7 @@ nav:
       - Fitting and optimising lift programs: fitting.md
       - Sensitivities and Monte Carlo: sensitivities.md
   - 3-DOF entry: three-dof.md
+  - Large runs, streamed and distributed: cluster.md
   - Benchmarks: benchmarks.md
   - Notebooks:
       - Paper reproduction: notebooks/01_paper_reproduction.ipynb

@@ -52,6 +52,7 @@ def main(argv: list[str]) -> int:
         print(f"process {index}: {run!r}", flush=True)
         print(f"chunks: {list(run.computed_chunks)}", flush=True)
         res = run.load()
+    print(f"seconds: {res.seconds}", flush=True)
     leaves = jtu.tree_leaves(res.outputs)
     np.savez(result, **{f"leaf{i}": np.asarray(a) for i, a in enumerate(leaves)})
     if count > 1:

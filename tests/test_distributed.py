@@ -134,3 +134,51 @@ def test_killed_sweep_resumes_bit_for_bit(tmp_path, reference):
     files = sorted(chunks.glob("*.npz"))
     assert [f.name for f in files] == [f"{k:06d}.npz" for k in range(n_chunks)]
     assert sum(np.load(f)["leaf0"].shape[0] for f in files) == 20_000
+
+
+def test_monte_carlo_streams_and_resumes(tmp_path):
+    import jax  # noqa: PLC0415
+
+    veh = je.Vehicle.from_ballistic_coefficient(100.0, je.aero.Constant(0.0, 1.0),
+                                                nose_radius=0.5)  # fmt: skip
+    entry = je.EntryState.from_degrees(120e3, 7500.0, -10.0)
+    kw = dict(parameters=["entry.speed", "entry.flight_path_angle"],
+              outputs=["peak_load_factor", "peak_heat_rate"], n=96, std=[50.0, 0.005],
+              batch_size=16, kernel="fast", rtol=1e-6)  # fmt: skip
+    key = jax.random.key(7)
+    want = je.monte_carlo(je.planets.EARTH, veh, entry, key, **kw)
+    out = tmp_path / "mc"
+    got = je.monte_carlo(je.planets.EARTH, veh, entry, key, out=out, chunk_size=32, **kw)
+    np.testing.assert_array_equal(got.values, want.values)
+    np.testing.assert_array_equal(got.mean, want.mean)
+    assert len(list((out / "chunks").glob("*.npz"))) == 3
+    (out / "chunks" / "000001.npz").unlink()  # as if the campaign had stopped there
+    again = je.monte_carlo(je.planets.EARTH, veh, entry, key, out=out, chunk_size=32,
+                           resume=True, **kw)  # fmt: skip
+    np.testing.assert_array_equal(again.values, want.values)
+    np.testing.assert_array_equal(again.percentiles[99.0], want.percentiles[99.0])
+
+
+def test_cli_distributed_sweep_equals_one_process(tmp_path):
+    """``jaxentry sweep --distributed`` on 2 loopback processes, streamed to one directory:
+    process 0's CSV equals the single-process command's, row for row."""
+    common = ["sweep", "--speeds", "6000", "8000", "8", "--angles", "-20", "-5", "8",
+              "--rtol", "1e-6", "--batch-size", "16", "--no-progress"]  # fmt: skip
+    cmd = [sys.executable, "-m", "jaxentry.cli"]
+    one = subprocess.run([*cmd, *common, "--output", str(tmp_path / "one.csv")],
+                         capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert one.returncode == 0, one.stderr[-2000:]
+    port, procs = _port(), []
+    for i in range(2):
+        log = open(tmp_path / f"cli{i}.log", "w")
+        procs.append(subprocess.Popen(
+            [*cmd, *common, "--output", str(tmp_path / "two.csv"), "--out", str(tmp_path / "db"),
+             "--chunk-size", "16", "--distributed", "--coordinator", f"127.0.0.1:{port}",
+             "--num-processes", "2",
+             "--process-id", str(i)], stdout=log, stderr=subprocess.STDOUT))  # fmt: skip
+    for i, p in enumerate(procs):
+        p.wait(timeout=600)
+        assert p.returncode == 0, (tmp_path / f"cli{i}.log").read_text()[-3000:]
+    assert (tmp_path / "two.csv").read_text() == (tmp_path / "one.csv").read_text()
+    assert "64 computed, 0 resumed, 0 failed" in (tmp_path / "cli0.log").read_text()
+    assert len(list((tmp_path / "db" / "chunks").glob("*.npz"))) == 4

@@ -33,6 +33,7 @@ PAGES = (
     "fitting.md",
     "sensitivities.md",
     "three-dof.md",
+    "cluster.md",
     "benchmarks.md",
 )
 STUDY_PAGES = ("sweeps.md", "corridors.md", "fitting.md", "sensitivities.md")

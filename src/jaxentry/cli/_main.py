@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jaxentry`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # to start again (--distributed)
     # compiled programs persist between runs (JAXENTRY_CACHE_DIR=0 turns it off)
     enable_compilation_cache()
     try:

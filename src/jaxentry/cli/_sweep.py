@@ -10,6 +10,7 @@ from ..plot import sweep_map
 from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
 from . import _checks as check
+from ._cluster import add_stream_flags, check_stream_flags, join_cluster
 from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
 from ._model import add_model_flags, model_setup
 
@@ -48,6 +49,7 @@ def register(sub) -> None:
     p.add_argument("--batch-size", type=int, default=64, help="trajectories vmapped together")
     p.add_argument("--output", default="sweep.csv", help="CSV path")
     p.add_argument("--figure", default=None, help="PNG path for the altitude-speed map")
+    add_stream_flags(p)
     p.set_defaults(func=run, parser=p)
 
 
@@ -66,6 +68,7 @@ def run(args) -> int:
     check.positive("--nose-radius", args.nose_radius, u["length"])
     check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     check.count("--batch-size", args.batch_size)
+    check_stream_flags(args)
     model = model_setup(args, pl)
     pl = model.planet
     if args.figure:
@@ -77,11 +80,20 @@ def run(args) -> int:
     )  # fmt: skip
     v, g = np.meshgrid(speeds, angles)
     entry = model.entry(args.altitude, v.ravel(), g.ravel())
+    writer = join_cluster(args)
+    stream = {}
+    if args.out is not None or args.distributed:
+        stream = dict(out=args.out, resume=args.resume, chunk_size=args.chunk_size)
     res = sweep(pl, veh, entry, bank=model.bank, batch_size=args.batch_size,
                 progress=progress_on(args),
-                options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2))  # fmt: skip
+                options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2),
+                **stream)  # fmt: skip
+    if not writer:  # another process of the cluster writes the tables
+        return 0
     res.to_csv(args.output)
     print(f"{model.describe()}\n{res!r}\nwrote {args.output}")
+    if args.out is not None:
+        res = res.load()
     if args.figure:
         _figure(res, pl, args.figure)
         print(f"wrote {args.figure}")

@@ -26,6 +26,7 @@ first crossing of altitude H, by :func:`jaxentry.solve_exact`).
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 from collections.abc import Sequence
 
@@ -404,6 +405,9 @@ def monte_carlo(
     floor_altitude: Float[ArrayLike, ""] | None = None,
     batch_size: int = 64,
     first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
+    out: str | os.PathLike | None = None,
+    resume: bool = False,
+    chunk_size: int | None = None,
     **option_kwargs,
 ) -> MonteCarloResult:
     """Gaussian dispersions of the named inputs about the nominal, propagated exactly.
@@ -418,6 +422,10 @@ def monte_carlo(
     (``two_pass`` of the result counts them); the values are those of one full pass.
     ``bank`` as for :func:`sensitivities`: a 3-DOF entry's bank program, whose leaves can
     be dispersed (``"bank.value"``, ``"bank.switches[0]"``, ...).
+    ``out``, ``resume``, ``chunk_size`` as for :func:`jaxentry.sweep`: the samples'
+    outputs are streamed to the directory ``out`` chunk by chunk, and a rerun with
+    ``resume=True`` (same arguments, same key) computes only the chunks not yet written,
+    with the same draws, so its statistics equal an uninterrupted campaign's.
     """
     from ._sweep import sweep  # noqa: PLC0415
 
@@ -438,7 +446,10 @@ def monte_carlo(
     res = sweep(
         planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=sample,
         batch_size=batch_size, chunks_per_call=1, first_pass_steps=first_pass_steps,
+        **({} if out is None else dict(out=out, resume=resume, chunk_size=chunk_size)),
     )  # fmt: skip
+    if out is not None:
+        res = res.load()  # raises, naming them, if chunks failed
     values, ok_solve, _ = (np.asarray(a) for a in res.outputs)
     ok = ok_solve & np.all(np.isfinite(values), axis=1)
     vals = values[ok]

@@ -29,7 +29,7 @@ import json
 import os
 import re
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -89,6 +89,9 @@ class ChunkStore:
             ``fingerprint``, ``names``: the output leaves' names, ...).
         resume: True: an existing manifest must describe the same run (its chunks are
             kept); False: the directory must not hold another run's manifest.
+        barrier, writer: for several processes: a barrier every process calls at the
+            same points (all look for a manifest, then only ``writer`` writes it, then
+            all go on), so that they agree on whether a run was there.
 
     Raises:
         FileExistsError: ``root`` holds a run and ``resume`` is False.
@@ -96,7 +99,8 @@ class ChunkStore:
             or format) than the one asked for, naming the field that differs.
     """
 
-    def __init__(self, root: str | os.PathLike, manifest: dict, *, resume: bool):
+    def __init__(self, root: str | os.PathLike, manifest: dict, *, resume: bool,
+                 barrier: Callable[[str], None] | None = None, writer: bool = True):  # fmt: skip
         self.root = Path(root)
         self.chunks_dir = self.root / "chunks"
         self.manifest = dict(manifest, version=_VERSION)
@@ -104,9 +108,13 @@ class ChunkStore:
             raise ValueError(f"format must be one of {FORMATS}; got {self.manifest['format']!r}")
         if self.manifest["format"] == "parquet":
             _pyarrow()
-        self.chunks_dir.mkdir(parents=True, exist_ok=True)
+        sync = barrier if barrier is not None else (lambda name: None)
         path = self.root / "manifest.json"
-        if path.exists():
+        # several processes: all look before any writes, so that they agree on whether the
+        # run was there (and process 0's new manifest is not taken for an old run)
+        existed = path.exists()
+        sync("jaxentry-store-looked")
+        if existed:
             old = json.loads(path.read_text())
             if not resume:
                 raise FileExistsError(
@@ -120,9 +128,12 @@ class ChunkStore:
                         f"{old.get(key)!r} there, {self.manifest.get(key)!r} asked for); "
                         "resume needs the same arguments, or choose another directory"
                     )
-        else:
+        elif writer:
+            self.chunks_dir.mkdir(parents=True, exist_ok=True)
             text = json.dumps(self.manifest, indent=1, sort_keys=True)
             _atomic_write(path, lambda f: f.write(text.encode()))
+        sync("jaxentry-store-written")
+        self.chunks_dir.mkdir(parents=True, exist_ok=True)
 
     # -- layout --------------------------------------------------------------------------
 

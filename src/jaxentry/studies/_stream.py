@@ -138,7 +138,7 @@ class ChunkJob:
             "shapes": [list(s) for s, _ in self.structs],
             "dtypes": [d.str for _, d in self.structs],
         }
-        store = ChunkStore(out, manifest, resume=resume)
+        store = ChunkStore(out, manifest, resume=resume, barrier=barrier, writer=index == 0)
         done = store.done()
         mine = [k for k in my_chunks(self.n_chunks, index, count)]
         todo = [k for k in mine if k not in done]

@@ -241,14 +241,36 @@ def sweep(
             pass. Applies to the default metrics and to an ``fn`` that is an equinox
             Module implementing :class:`jaxentry.studies._stragglers.StepBudget` (others
             run one pass).
+        grid: name -> 1-D values: sweep every combination of the named scalar inputs
+            (``"entry.speed"``, ``"vehicle.area_over_mass"``, ...; C order, the last axis
+            fastest) instead of batched arrays. The grid is never built in memory: each
+            call computes its rows (:class:`~jaxentry.Grid`). ``to_xarray()`` of the
+            result is shaped by it.
+        out: a directory: stream the results there, one file per chunk, written
+            atomically as soon as it is computed (memory stays flat whatever N), and
+            return a :class:`SweepRun`. See the guide "Large runs".
+        resume: with ``out``: keep the chunks already written by an earlier run with the
+            same arguments and compute only the rest (bit-identical to an uninterrupted
+            run). False: a directory holding a run is refused.
+        chunk_size: rows per chunk (a multiple of ``batch_size``; default one compiled
+            call) for ``out`` and for several processes.
+        format: the chunk files: ``"npz"`` (default) or ``"parquet"`` (``store`` extra).
+
+    Under ``jax.distributed`` (several processes, each running the same call), the chunks
+    are shared out round robin, each process on its local devices; the results are
+    gathered to every process, or, with ``out``, written by their process.
 
     Returns:
         :class:`SweepResult` with host numpy arrays, ``.columns()``, ``.rows()`` and
-        ``.to_csv(path)``. Every trajectory has its own status; a failing or non-finite one
-        does not change the others.
+        ``.to_csv(path)``; with ``out``, a :class:`SweepRun` (counts of trajectories
+        computed, resumed and failed; ``.load()`` for the :class:`SweepResult`). Every
+        trajectory has its own status; a failing or non-finite one does not change the
+        others.
 
     Raises:
-        ValueError: for inconsistent batch shapes or bad options.
+        ValueError: for inconsistent batch shapes, bad options, a bad ``grid`` name or
+            ``chunk_size``, or an ``out`` that holds a different run.
+        FileExistsError: ``out`` holds a run and ``resume`` is False.
     """
     t_start = time.perf_counter()
     if not isinstance(batch_size, int) or batch_size < 1:
