@@ -9,7 +9,7 @@
    machine this measures the overhead of more processes, not a speed-up.
 2. **Streaming overhead**: the same sweep in one process, in memory against streamed to a
    directory (``out=``), both after a first call that compiles.
-3. **Peak memory** (``ru_maxrss`` of a fresh process) of a streamed gridded sweep at
+3. **Peak memory** (``VmHWM`` of a fresh process) of a streamed gridded sweep at
    N = 1e5, 1e6, 1e7 against the in-memory sweep at the same N. The per-trajectory
    function here is the closed-form Allen-Eggers peak deceleration of a ballistic entry
    (so that 1e7 trajectories take seconds, the machinery's memory is what is measured);
@@ -86,6 +86,18 @@ def _allen_eggers(planet, vehicle, entry):
     return {"peak_deceleration": n, "speed": entry.speed}
 
 
+def _peak_rss_mib() -> float:
+    """This process's peak resident set (``VmHWM``; ``ru_maxrss`` would keep the parent's
+    peak across ``exec``)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def memory_run(n: int, fn_name: str, mode: str) -> dict:
     """One fresh process: a gridded sweep of ``n`` trajectories; its peak RSS."""
     import numpy as np  # noqa: PLC0415
@@ -95,7 +107,7 @@ def memory_run(n: int, fn_name: str, mode: str) -> dict:
     veh = je.Vehicle.from_ballistic_coefficient(100.0, je.aero.Constant(0.0, 1.0),
                                                 nose_radius=0.5)  # fmt: skip
     entry = je.EntryState(120e3, 7000.0, -0.1)
-    m = int(np.sqrt(n))
+    m = 100  # speeds; n // m angles
     grid = {"entry.speed": np.linspace(6000.0, 11500.0, m),
             "entry.flight_path_angle": np.deg2rad(np.linspace(-20.0, -4.0, n // m))}  # fmt: skip
     kw = dict(kernel="fast", rtol=1e-6) if fn_name == "metrics" else dict(fn=_allen_eggers)
@@ -109,7 +121,7 @@ def memory_run(n: int, fn_name: str, mode: str) -> dict:
         else:
             res = je.sweep(je.planets.EARTH, veh, entry, grid=grid, batch_size=batch, **kw)
             assert res.n == n
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB -> MiB on Linux
+    rss = _peak_rss_mib()
     return {"n": n, "fn": fn_name, "mode": mode, "peak_rss_mib": rss,
             "seconds": time.perf_counter() - t0}  # fmt: skip
 

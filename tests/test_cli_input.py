@@ -60,7 +60,7 @@ def test_help_shows_defaults(capsys):
     assert "ft/s for earth_1963" in out
 
 
-@pytest.mark.parametrize("command", ["paper", "fit", "sweep", "corridor"])
+@pytest.mark.parametrize("command", ["paper", "fit", "sweep", "corridor", "montecarlo"])
 def test_every_subcommand_offers_progress_and_documents_its_flags(command, capsys):
     with pytest.raises(SystemExit):
         main([command, "--help"])

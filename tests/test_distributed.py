@@ -182,3 +182,60 @@ def test_cli_distributed_sweep_equals_one_process(tmp_path):
     assert (tmp_path / "two.csv").read_text() == (tmp_path / "one.csv").read_text()
     assert "64 computed, 0 resumed, 0 failed" in (tmp_path / "cli0.log").read_text()
     assert len(list((tmp_path / "db" / "chunks").glob("*.npz"))) == 4
+
+
+_CORRIDOR = """
+import sys
+import jax
+jax.config.update("jax_enable_x64", True)
+port, count, index, result = sys.argv[1:5]
+if int(count) > 1:
+    jax.distributed.initialize(coordinator_address=f"127.0.0.1:{port}",
+                               num_processes=int(count), process_id=int(index))
+import numpy as np
+import jaxentry as je
+veh = je.Vehicle.from_ballistic_coefficient(100.0, je.aero.Constant(0.3, 1.0), nose_radius=0.5)
+c = je.corridor(je.planets.EARTH, veh, 120e3, np.linspace(10500.0, 12500.0, 6),
+                limit_value=10.0, tol_deg=1e-6, kernel="fast", rtol=1e-8)
+np.savez(result, overshoot=np.asarray(c.overshoot), undershoot=np.asarray(c.undershoot),
+         status=np.asarray(c.overshoot_status) + 10 * np.asarray(c.undershoot_status))
+"""
+
+
+def test_corridor_map_is_shared_out_over_processes(tmp_path):
+    port, procs = _port(), []
+    for i in range(2):
+        log = open(tmp_path / f"c{i}.log", "w")
+        procs.append(subprocess.Popen([sys.executable, "-c", _CORRIDOR, str(port), "2", str(i),
+                                       str(tmp_path / f"c{i}.npz")],
+                                      stdout=log, stderr=subprocess.STDOUT))  # fmt: skip
+    one = subprocess.run([sys.executable, "-c", _CORRIDOR, "0", "1", "0",
+                          str(tmp_path / "one.npz")], capture_output=True, text=True)  # fmt: skip
+    assert one.returncode == 0, one.stderr[-2000:]
+    for i, p in enumerate(procs):
+        p.wait(timeout=600)
+        assert p.returncode == 0, (tmp_path / f"c{i}.log").read_text()[-3000:]
+    want = np.load(tmp_path / "one.npz")
+    assert np.all(want["status"] == 0)  # every bound found
+    for i in range(2):  # each process holds the whole map, as found by one process
+        got = np.load(tmp_path / f"c{i}.npz")
+        for key in ("overshoot", "undershoot", "status"):
+            np.testing.assert_allclose(got[key], want[key], rtol=0, atol=1e-12)
+
+
+def test_cli_montecarlo_streams_and_resumes(tmp_path, capsys):
+    from jaxentry.cli import main  # noqa: PLC0415
+
+    args = ["montecarlo", "--samples", "48", "--batch-size", "16", "--rtol", "1e-6",
+            "--seed", "3", "--out", str(tmp_path / "db"), "--chunk-size", "16"]  # fmt: skip
+    assert main([*args, "--output", str(tmp_path / "a.csv")]) == 0
+    first = capsys.readouterr().out
+    assert "48 samples, 48 ended normally" in first
+    (tmp_path / "db" / "chunks" / "000002.npz").unlink()  # stopped before the last chunk
+    assert main([*args, "--output", str(tmp_path / "b.csv")]) == 2  # no --resume: refused
+    assert "pass --resume" in capsys.readouterr().err
+    assert main([*args, "--resume", "--output", str(tmp_path / "b.csv")]) == 0
+    assert (tmp_path / "b.csv").read_text() == (tmp_path / "a.csv").read_text()
+    rows = (tmp_path / "a.csv").read_text().splitlines()
+    assert rows[0] == "entry.speed,entry.flight_path_angle,peak_load_factor,peak_heat_rate,ok"
+    assert len(rows) == 49 and all(r.endswith(",True") for r in rows[1:])

@@ -178,3 +178,22 @@ def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):
     assert main(["sweep", "--out", str(tmp_path / "run"), "--output", str(tmp_path / "s.csv")]) == 2
     assert "already holds a run: pass --resume" in capsys.readouterr().err
     assert not (tmp_path / "s.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--samples", "1"], "--samples must be an integer >= 2"),
+        (["--disperse", "entry.speed", "-1"], "--disperse entry.speed STD must be >= 0"),
+        (["--disperse", "entry.speed", "1", "--disperse", "entry.speed", "2"], "given twice"),
+        (["--disperse", "entry.sped", "1"], "--disperse 'entry.sped'"),
+        (["--resume"], "--resume needs --out DIR"),
+        (["--angle", "-95"], r"--angle must lie in \[-90, 90\]"),
+    ],
+)
+def test_cli_montecarlo_bad_input(tmp_path, capsys, monkeypatch, args, message):
+    monkeypatch.chdir(tmp_path)
+    assert main(["montecarlo", *args, "--output", "mc.csv"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and __import__("re").search(message, err), err
+    assert not (tmp_path / "mc.csv").exists()

@@ -11,6 +11,7 @@ import sys
 
 from . import _corridor as _cli_corridor
 from . import _fit as _cli_fit
+from . import _montecarlo as _cli_montecarlo
 from . import _paper as _cli_paper
 from . import _sweep as _cli_sweep
 from ._common import add_progress_flag, enable_compilation_cache
@@ -20,6 +21,7 @@ _COMMANDS = [
     _cli_fit.register,
     _cli_sweep.register,
     _cli_corridor.register,
+    _cli_montecarlo.register,
 ]
 
 

@@ -100,6 +100,7 @@ from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
+from ._processes import gather_chunks, layout
 from ._sweep import batch_mask, split_batch
 
 __all__ = ["corridor", "Corridor", "CorridorLimit", "CorridorStatus", "LIMITS", "KINDS"]
@@ -410,11 +411,39 @@ def _solve_bounds(common, per_bound, spec: _Spec, inner_axes):
     # Two compiled calls: the bisection sees no tracers of an outer jax.grad (it is run on
     # stopped values, so it reuses the compilation of a plain call), and only the cheap
     # attachment is differentiated, its backward pass being one reverse-mode solve.
-    found = _find_bounds(
+    found = _find_shared(
         jax.lax.stop_gradient(common), jax.lax.stop_gradient(per_bound), spec, inner_axes
     )
     gamma, status, resid, roots = found
     return _attach_bounds(common, per_bound, gamma, spec, inner_axes), status, resid, roots
+
+
+def _find_shared(common, per_bound, spec: _Spec, inner_axes):
+    """:func:`_find_bounds`, shared out over the processes of a ``jax.distributed``
+    cluster: process ``p`` of ``P`` finds the bounds of the ``p``-th contiguous block of
+    the batch, then every process receives all of them (``studies._processes``). With one
+    process, traced inputs or fewer elements than processes, every process finds all."""
+    index, count = layout()
+    n = None
+    if inner_axes is not None:
+        n = int(np.shape(per_bound[0])[1])
+    traced = any(isinstance(x, jax.core.Tracer) for x in jtu.tree_leaves((common, per_bound)))
+    size = -(-n // count) if n else 0
+    if count == 1 or n is None or (count - 1) * size >= n or traced:
+        return _find_bounds(common, per_bound, spec, inner_axes)
+    lo, hi = index * size, min((index + 1) * size, n)
+    common_axes = inner_axes[0]
+    if common_axes is None:
+        mine = common
+    else:
+        mine = jtu.tree_map(lambda a, x: x if a is None else x[lo:hi], common_axes, common,
+                            is_leaf=lambda a: a is None)  # fmt: skip
+    mine_bound = (per_bound[0][:, lo:hi], *per_bound[1:])
+    found = _find_bounds(mine, mine_bound, spec, inner_axes)
+    rows = [np.asarray(x).swapaxes(0, 1) for x in found]  # (m, 2): rows lead
+    structs = [(r.shape[1:], r.dtype) for r in rows]
+    full = gather_chunks({index: rows}, structs, n, size, count)
+    return tuple(jnp.asarray(x.swapaxes(0, 1)) for x in full)
 
 
 def _batch_value(name: str, value, n: int | None):

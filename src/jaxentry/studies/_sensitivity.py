@@ -408,6 +408,7 @@ def monte_carlo(
     out: str | os.PathLike | None = None,
     resume: bool = False,
     chunk_size: int | None = None,
+    progress: bool | None = None,
     **option_kwargs,
 ) -> MonteCarloResult:
     """Gaussian dispersions of the named inputs about the nominal, propagated exactly.
@@ -426,6 +427,7 @@ def monte_carlo(
     outputs are streamed to the directory ``out`` chunk by chunk, and a rerun with
     ``resume=True`` (same arguments, same key) computes only the chunks not yet written,
     with the same draws, so its statistics equal an uninterrupted campaign's.
+    ``progress`` as for :func:`jaxentry.sweep`.
     """
     from ._sweep import sweep  # noqa: PLC0415
 
@@ -443,10 +445,11 @@ def monte_carlo(
     opts = resolve_options(options, option_kwargs, "monte_carlo")
     fn = _make_outputs(outputs, lim, opts, False)
     sample = _Sample(fn, names, entry, problem[3])
+    stream = {} if out is None else dict(out=out, resume=resume, chunk_size=chunk_size)
     res = sweep(
         planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=sample,
         batch_size=batch_size, chunks_per_call=1, first_pass_steps=first_pass_steps,
-        **({} if out is None else dict(out=out, resume=resume, chunk_size=chunk_size)),
+        progress=progress, **stream,
     )  # fmt: skip
     if out is not None:
         res = res.load()  # raises, naming them, if chunks failed
