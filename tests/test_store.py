@@ -148,6 +148,8 @@ def test_chunk_size_is_checked():
         je.sweep(je.planets.EARTH, veh, entry, fn=_cheap, batch_size=4, chunk_size=6, out="x")
     with pytest.raises(ValueError, match="chunk_size must be an int >= 1"):
         je.sweep(je.planets.EARTH, veh, entry, fn=_cheap, batch_size=4, chunk_size=0, out="x")
+    with pytest.raises(ValueError, match="resume and chunk_size are for a streamed sweep"):
+        je.sweep(je.planets.EARTH, veh, entry, fn=_cheap, resume=True)
 
 
 @pytest.mark.parametrize(

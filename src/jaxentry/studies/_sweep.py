@@ -297,6 +297,9 @@ def sweep(
                          "fn, give them to fn itself")  # fmt: skip
     elif not isinstance(fn, eqx.Module):
         fn = _Static(fn)
+    if out is None and (resume or chunk_size is not None and layout()[1] == 1):
+        raise ValueError("resume and chunk_size are for a streamed sweep: give out= (a "
+                         "directory)")  # fmt: skip
     grid_axes = None
     if grid is not None:
         fn, grid_axes = _gridded(fn, grid, planet, vehicle, entry, in_axes)
@@ -333,10 +336,7 @@ def sweep(
 
 
 def _gridded(fn, grid, planet, vehicle, entry, in_axes):
-    if (
-        jtu.tree_leaves(eqx.filter(in_axes, lambda a: a == 0))
-        and split_batch((planet, vehicle, entry), in_axes)[2] is not None
-    ):
+    if split_batch((planet, vehicle, entry), in_axes)[2] is not None:
         raise ValueError("grid: the inputs must be scalars (every batched value goes in the "
                          "grid, name -> values)")  # fmt: skip
     return grid_point(fn, grid, planet, vehicle, entry)
