@@ -73,7 +73,7 @@ def _merge(parts: list[TwoPass | None], n: int) -> TwoPass | None:
     parts = [p for p in parts if p is not None]
     if not parts:
         return None
-    rerun = np.concatenate([p.rerun for p in parts]) if parts else np.zeros(0, int)
+    rerun = np.concatenate([p.rerun for p in parts])
     return TwoPass(parts[0].first_pass_steps, parts[0].max_steps, n, np.sort(rerun),
                    sum(p.rerun_lanes for p in parts))  # fmt: skip
 
@@ -228,9 +228,10 @@ class SweepRun:
         for k in range(self.store.n_chunks):
             lo, hi = self.store.rows(k)
             outputs = jtu.tree_unflatten(self.treedef, self.store.read(k))
-            inputs = jtu.tree_map(np.asarray, _rows(self.batched, lo, hi))
-            if self.grid is not None:
+            if self.grid is not None:  # the grid's rows stay lazy
                 inputs = (None, None, self.grid.rows(lo, hi))
+            else:
+                inputs = jtu.tree_map(np.asarray, _rows(self.batched, lo, hi))
             yield SweepResult(outputs, inputs, hi - lo, 0.0)
 
     def load(self) -> SweepResult:
