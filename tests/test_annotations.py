@@ -44,6 +44,13 @@ SCRIPT = textwrap.dedent(
     je.solve_exact(je.planets.EARTH, v, e3, bank=0.5, times=jnp.array([1.0, 2.0]),
                    altitudes=jnp.array([100e3]))
     je.metrics(je.planets.EARTH, v, e3, bank=0.5, floor_altitude=40e3)
+    n = jnp.linspace(0.0, 1.0, 5)
+    law = je.guidance.ReferenceTracking(
+        energy=-6e7 + 3e7 * n, u_ref=0.5 + 0 * n, drag_ref=10 * n, altitude_rate_ref=-50 + 0 * n,
+        range_ref=1e6 * n, f1=-1e4 + 0 * n, f2=100 + 0 * n, f3=1e6 + 0 * n, gain=2.0)
+    je.fly_guided(je.planets.EARTH, v, e3, law, target=(0.1, 0.05), final_speed=2000.0,
+                  lateral=je.guidance.CrossrangeDeadband(1e3, 2.0),
+                  bank_limits=je.guidance.BankLimits(0.2, 0.1), max_time=30.0)
     je.radiative_heat_rate("earth", 0.5, jnp.array([3e-4]), jnp.array([11000.0]))
     je.stagnation_pressure(jnp.array([3e-4]), jnp.array([7000.0]))
     je.atmosphere.us76().mach(jnp.array([50e3]), jnp.array([3000.0]))

@@ -12,6 +12,7 @@ from . import (
     aero,
     approximations,
     atmosphere,
+    guidance,
     paper,
     planets,
     programs,
@@ -34,6 +35,7 @@ from .models._state import EntryState
 from .models._state_3d import EntryState3D
 from .models._vehicle import Vehicle
 from .solvers._exact import solve_exact
+from .solvers._guided import GuidedFlight, fly_guided
 from .solvers._limits import Limits
 from .solvers._metrics import (
     Metrics,
@@ -61,6 +63,7 @@ from .studies._optimise import (
     no_skip_out,
     optimise_program,
 )
+from .studies._reference import TrackingReference, tracking_reference
 from .studies._sensitivity import (
     LinearCovariance,
     MonteCarloResult,
@@ -100,6 +103,11 @@ __all__ = [
     "aero",
     "approximations",
     "atmosphere",
+    "guidance",
+    "fly_guided",
+    "GuidedFlight",
+    "tracking_reference",
+    "TrackingReference",
     "paper",
     "planets",
     "programs",
