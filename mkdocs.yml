@@ -104,6 +104,7 @@ nav:
       - Fitting and optimising lift programs: fitting.md
       - Sensitivities and Monte Carlo: sensitivities.md
   - 3-DOF entry: three-dof.md
+  - Closed-loop guidance: guidance.md
   - Large runs, streamed and distributed: cluster.md
   - Benchmarks: benchmarks.md
   - Notebooks:
@@ -128,6 +129,7 @@ nav:
       - jaxentry.atmosphere: api/atmosphere.md
       - jaxentry.planets: api/planets.md
       - jaxentry.programs: api/programs.md
+      - jaxentry.guidance: api/guidance.md
       - jaxentry.paper: api/paper.md
       - jaxentry.approximations: api/approximations.md
       - jaxentry.plot: api/plot.md

@@ -33,16 +33,26 @@ PAGES = (
     "fitting.md",
     "sensitivities.md",
     "three-dof.md",
+    "guidance.md",
     "cluster.md",
     "benchmarks.md",
 )
 STUDY_PAGES = ("sweeps.md", "corridors.md", "fitting.md", "sensitivities.md")
 # the public namespaces, one API page each (plot only where the package has it)
-_NAMESPACES = ("aero", "atmosphere", "planets", "programs", "paper", "approximations", "plot")
+_NAMESPACES = (
+    "aero",
+    "atmosphere",
+    "planets",
+    "programs",
+    "guidance",
+    "paper",
+    "approximations",
+    "plot",
+)
 # a block that calls one of these compiles a solve: slow
 _SOLVES = re.compile(
     r"\bje\.(solve_exact|solve_series|series_terms|metrics|sweep|corridor|fit_lift_program"
-    r"|optimise_program|sensitivities|monte_carlo)\("
+    r"|optimise_program|sensitivities|monte_carlo|fly_guided|tracking_reference)\("
 )
 
 

@@ -161,10 +161,20 @@ class ReferenceTracking(AbstractGuidance):
     f3: Float[Array, " n"]
     gain: Float[Array, ""] = eqx.field(default=4.0, converter=as_float)
 
+    def _reader(self, energy):
+        """Linear interpolation in the energy table, the bracket found once for every
+        table (constant beyond the ends, as ``numpy.interp``)."""
+        e = self.energy
+        i = jnp.clip(jnp.searchsorted(e, energy), 1, e.shape[0] - 1)
+        w = jnp.clip((energy - e[i - 1]) / (e[i] - e[i - 1]), 0.0, 1.0)
+        return lambda table: table[i - 1] + w * (table[i] - table[i - 1])
+
     def predicted_range(self, nav: Navigation) -> Float[Array, ""]:
         """The range [length] the reference predicts from ``nav``'s drag and altitude
         rate at its energy."""
-        at = lambda table: jnp.interp(nav.energy, self.energy, table)  # noqa: E731
+        return self._predict(nav, self._reader(nav.energy))
+
+    def _predict(self, nav, at):
         return (
             at(self.range_ref)
             + at(self.f1) * (nav.drag - at(self.drag_ref))
@@ -172,9 +182,8 @@ class ReferenceTracking(AbstractGuidance):
         )
 
     def __call__(self, nav):
-        u_ref = jnp.interp(nav.energy, self.energy, self.u_ref)
-        f3 = jnp.interp(nav.energy, self.energy, self.f3)
-        u = u_ref + self.gain * (nav.range_to_go - self.predicted_range(nav)) / f3
+        at = self._reader(nav.energy)
+        u = at(self.u_ref) + self.gain * (nav.range_to_go - self._predict(nav, at)) / at(self.f3)
         return bank_of_lift_fraction(u)
 
 

@@ -58,8 +58,9 @@ class GuidedFlight(eqx.Module):
 
     Attributes:
         time: cycle start times [time].
-        altitude, speed, flight_path_angle, longitude, latitude, heading: the navigated
-            state at each cycle start [length, length/time, rad].
+        altitude: the navigated state at each cycle start: altitude [length], speed
+            [length/time], flight_path_angle, longitude, latitude, heading [rad] (the
+            fields of those names).
         drag: drag acceleration [length/time^2]; energy: specific energy
             [length^2/time^2]; range_to_go, crossrange: to the target [length].
         bank: the bank at the cycle start [rad]; bank_command: the command [rad];
@@ -68,8 +69,9 @@ class GuidedFlight(eqx.Module):
         status: a :class:`~jaxentry.Status` per flight: ``REACHED`` (the speed fell to
             ``final_speed``), ``HIT_FLOOR``, ``SKIPPED_OUT``, ``TIME_LIMIT``,
             ``NONFINITE``, ``INVALID_INPUT``. A ``REACHED`` flight has finite final values.
-        final_time, final_altitude, final_speed, final_flight_path_angle,
-        final_longitude, final_latitude, final_heading: the end state.
+        final_time: the end time [time].
+        final_altitude: [length]; final_speed: [length/time]; final_flight_path_angle,
+            final_longitude, final_latitude, final_heading: [rad]: the end state.
         range_error: the along-track distance still to fly to the target at the end
             [length]: positive short of it, negative past it.
         crossrange_error: the target's crossrange at the end [length], positive right.
