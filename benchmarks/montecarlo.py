@@ -88,6 +88,46 @@ def campaign_fn(ref):
     return campaign
 
 
+def campaign_gradient(campaign, ref, xg, cutoff) -> dict:
+    """Reverse mode against central differences of the whole campaign (common random
+    numbers), and the flights whose own difference quotient leaves their derivative."""
+    law0 = eqx.tree_at(lambda g: g.cutoff_speed, ref.guidance, jnp.asarray(cutoff))
+
+    @jax.jit
+    def errors(gain):
+        return campaign(eqx.tree_at(lambda g: g.gain, law0, gain), *xg)[0]
+
+    statistic = jax.jit(lambda gain: jnp.mean(errors(gain) ** 2))
+    gain0 = jnp.asarray(4.0)
+    grad = jax.jit(jax.grad(statistic))
+    per_flight = np.asarray(jax.jit(jax.jacfwd(errors))(gain0))
+    jax.block_until_ready(grad(gain0))
+    jax.block_until_ready(statistic(gain0))
+    g, grad_time = timed(grad, gain0)
+    value, stat_time = timed(statistic, gain0)
+    differences = []
+    for h in (1e-2, 1e-3, 1e-4):
+        hi, lo = np.asarray(errors(gain0 + h)), np.asarray(errors(gain0 - h))
+        quotient = (hi - lo) / (2 * h)
+        off = np.abs(quotient - per_flight) > 1e-3 * np.abs(per_flight) + 1.0
+        differences.append(
+            {
+                "h": h,
+                "central_difference": float((np.mean(hi**2) - np.mean(lo**2)) / (2 * h)),
+                "flights_with_a_jump": int(off.sum()),
+            }
+        )
+    return {
+        "value": float(value),
+        "reverse_mode": float(g),
+        "median_abs_flight_derivative_m": float(np.median(np.abs(per_flight))),
+        "central_differences": differences,
+        "gradient_s": grad_time,
+        "campaign_s": stat_time,
+        "gradient_over_campaign": grad_time / stat_time,
+    }
+
+
 def main(n: int) -> None:
     t0 = time.perf_counter()
     ref = je.tracking_reference(
@@ -116,6 +156,7 @@ def main(n: int) -> None:
         F2=np.asarray(law.f2),
         F3=np.asarray(law.f3),
         gain=float(law.gain),
+        cutoff_speed=float(law.cutoff_speed),
     )
     t0 = time.perf_counter()
     serial_miss = []
@@ -157,34 +198,12 @@ def main(n: int) -> None:
     serial = (time.perf_counter() - t0) / SERIAL
     agreement = float(np.max(np.abs(np.asarray(closed[1])[:SERIAL] - np.asarray(serial_miss))))
 
-    # the gradient of the campaign's mean squared range error in the gain
+    # the gradient of the campaign's mean squared range error in the gain, with the
+    # tracking law's cutoff (the default) and without it (cutoff_speed = 0)
     xg = tuple(a[:GRADIENT_CASES] for a in x)
-
-    @jax.jit
-    def errors(gain):
-        law = eqx.tree_at(lambda g: g.gain, ref.guidance, gain)
-        return campaign(law, *xg)[0]
-
-    statistic = jax.jit(lambda gain: jnp.mean(errors(gain) ** 2))
-    gain0 = jnp.asarray(4.0)
-    grad = jax.jit(jax.grad(statistic))
-    per_flight = jax.jit(jax.jacfwd(errors))(gain0)
-    jax.block_until_ready(grad(gain0))
-    jax.block_until_ready(statistic(gain0))
-    g, grad_time = timed(grad, gain0)
-    value, stat_time = timed(statistic, gain0)
-    differences = []
-    for h in (1e-2, 1e-3, 1e-4):
-        hi, lo = np.asarray(errors(gain0 + h)), np.asarray(errors(gain0 - h))
-        quotient = (hi - lo) / (2 * h)
-        jumped = np.abs(quotient - np.asarray(per_flight)) > 1e-3 * np.abs(per_flight) + 1.0
-        differences.append(
-            {
-                "h": h,
-                "central_difference": float((np.mean(hi**2) - np.mean(lo**2)) / (2 * h)),
-                "flights_with_a_jump": int(jumped.sum()),
-            }
-        )
+    gradients = {}
+    for label, cutoff in (("cutoff", ref.guidance.cutoff_speed), ("no_cutoff", 0.0)):
+        gradients[label] = campaign_gradient(campaign, ref, xg, cutoff)
 
     pct = lambda v, m: np.percentile(np.abs(np.asarray(v)[m]), [50, 99]).tolist()  # noqa: E731
     payload = {
@@ -215,13 +234,9 @@ def main(n: int) -> None:
         "speedup": serial * n / run_closed,
         "gradient": {
             "cases": GRADIENT_CASES,
-            "statistic": "mean squared range error [m^2]",
-            "value": float(value),
-            "reverse_mode": float(g),
-            "central_differences": differences,
-            "gradient_s": grad_time,
-            "campaign_s": stat_time,
-            "gradient_over_campaign": grad_time / stat_time,
+            "statistic": "mean squared range error [m^2], in the gain at 4",
+            "cutoff_speed_m_s": float(ref.guidance.cutoff_speed),
+            **gradients,
         },
     }
     path = write("montecarlo", payload)
@@ -240,16 +255,16 @@ def main(n: int) -> None:
         f"range error |p50|, |p99|: closed {j['range_error_abs_p50_p99_m']} m, open "
         f"{j['range_error_abs_p50_p99_open_loop_m']} m"
     )
-    gg = payload["gradient"]
-    print(
-        f"d(mean sq. range error)/d(gain): reverse {gg['reverse_mode']:.6g} "
-        f"({gg['gradient_over_campaign']:.1f} x a campaign's time)"
-    )
-    for d in differences:
+    for label, gg in gradients.items():
         print(
-            f"  central difference h={d['h']:g}: {d['central_difference']:.6g} "
-            f"({d['flights_with_a_jump']} of {GRADIENT_CASES} flights jump)"
+            f"{label}: d(mean sq. range error)/d(gain) reverse {gg['reverse_mode']:.6g} "
+            f"({gg['gradient_over_campaign']:.1f} x a campaign's time)"
         )
+        for d in gg["central_differences"]:
+            print(
+                f"  central difference h={d['h']:g}: {d['central_difference']:.6g} "
+                f"({d['flights_with_a_jump']} of {GRADIENT_CASES} flights off)"
+            )
     print(f"wrote {path}")
 
 

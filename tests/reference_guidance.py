@@ -48,6 +48,8 @@ Longitudinal law
         u_cmd     = u_ref + gain (range_to_go - R_pred) / F3
         |sigma|   = arccos(clip(u_cmd, -1, 1))
 
+    with no correction (``u_cmd = u_ref``) at speeds up to the optional ``cutoff_speed``.
+
     The commanded bank is ``sigma_cmd = s |sigma|``.
 Bank actuator (per cycle)
     State: the bank ``sigma_k`` at ``t_k`` and the previous cycle's rate ``w_prev`` (0 before
@@ -266,7 +268,9 @@ def _bank_magnitude(law: Any, nav: dict) -> float:
         + tab["F1"] * (nav["drag"] - tab["drag_ref"])
         + tab["F2"] * (nav["hdot"] - tab["hdot_ref"])
     )
-    u_cmd = tab["u_ref"] + float(law["gain"]) * (nav["range_to_go"] - r_pred) / tab["F3"]
+    u_cmd = tab["u_ref"]
+    if nav["speed"] > float(law.get("cutoff_speed", 0.0)):  # no correction below the cutoff
+        u_cmd += float(law["gain"]) * (nav["range_to_go"] - r_pred) / tab["F3"]
     return float(np.arccos(np.clip(u_cmd, -1.0, 1.0)))
 
 

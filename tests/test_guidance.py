@@ -101,6 +101,7 @@ def _law_dict(law):
         F2=np.asarray(law.f2),
         F3=np.asarray(law.f3),
         gain=float(law.gain),
+        cutoff_speed=float(law.cutoff_speed),
     )
 
 
@@ -263,6 +264,41 @@ def test_gradients_match_central_differences():
         central = (float(hi) - float(lo)) / (2 * step)
         assert abs(float(reverse[i]) - central) <= 1e-4 * abs(central) + 1e-3, i
         assert abs(float(forward[i]) - float(reverse[i])) <= 1e-8 * abs(central) + 1e-6
+
+
+@pytest.mark.slow
+def test_campaign_gradient_matches_central_differences_of_the_campaign():
+    """The mean squared range error of a dispersed campaign, differentiated in the gain
+    through the whole batch, against central differences of the campaign with the same
+    draws (common random numbers)."""
+    ref = _reference()
+    draws = _draws(16, seed=1)
+
+    @jax.jit
+    def statistic(gain):
+        law = eqx.tree_at(lambda g: g.gain, ref.guidance, gain)
+        flights = jax.vmap(lambda *d: ref.fly(*_dispersed(*d), guidance=law))(*draws)
+        return jnp.mean(flights.range_error**2)
+
+    @jax.jit
+    def reversals(gain):
+        law = eqx.tree_at(lambda g: g.gain, ref.guidance, gain)
+        return jax.vmap(lambda *d: ref.fly(*_dispersed(*d), guidance=law).bank)(*draws)
+
+    gain = jnp.asarray(4.0)
+    grad = float(jax.jit(jax.grad(statistic))(gain))
+    h = 1e-4
+
+    # a derivative is compared only where no flight's reversal moves to another cycle
+    # within the step (there the flight's end jumps: benchmarks/montecarlo.py counts them)
+    def cycles(bank):  # each flight's reversal cycles
+        return [tuple(np.flatnonzero(np.diff(np.sign(b[np.isfinite(b)])))) for b in bank]
+
+    moved = [cycles(np.asarray(reversals(gain + d))) for d in (-h, 0.0, h)]
+    assert moved[0] == moved[1] == moved[2]
+    central = (float(statistic(gain + h)) - float(statistic(gain - h))) / (2 * h)
+    assert abs(grad - central) <= 1e-3 * abs(central)
+    assert abs(central) > 1.0  # the statistic does depend on the gain
 
 
 @pytest.mark.slow

@@ -133,7 +133,7 @@ class ReferenceTracking(AbstractGuidance):
     ``F3 = dR/du`` (a constant change of ``u`` from here on). At the navigated state::
 
         R_pred = R_ref + F1 (D - D_ref) + F2 (hdot - hdot_ref)
-        u_cmd  = u_ref + gain (R_togo - R_pred) / F3
+        u_cmd  = u_ref + gain (R_togo - R_pred) / F3     (speed above cutoff_speed)
         |sigma| = arccos(clip(u_cmd, -1, 1))
 
     Tables are linear in energy, constant beyond their ends. Build one with
@@ -149,6 +149,11 @@ class ReferenceTracking(AbstractGuidance):
         f1: ``dR/dD`` [time^2]; f2: ``dR/dhdot`` [time]; f3: ``dR/du`` [length].
         gain: the over-control gain on the predicted range error [-] (Apollo's K3 is
             about 4 to 5; 1 corrects the predicted error exactly once).
+        cutoff_speed: below this speed [length/time] the law stops correcting and flies
+            the reference's bank, as Apollo's final phase stops steering near the end:
+            there the range sensitivity ``F3`` vanishes, so the corrections
+            ``gain * miss / F3`` grow without bound and make the end of the flight rough
+            in its inputs. 0: correct to the end.
     """
 
     energy: Float[Array, " n"]
@@ -160,6 +165,7 @@ class ReferenceTracking(AbstractGuidance):
     f2: Float[Array, " n"]
     f3: Float[Array, " n"]
     gain: Float[Array, ""] = eqx.field(default=4.0, converter=as_float)
+    cutoff_speed: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
 
     def _reader(self, energy):
         """Linear interpolation in the energy table, the bracket found once for every
@@ -183,7 +189,8 @@ class ReferenceTracking(AbstractGuidance):
 
     def __call__(self, nav):
         at = self._reader(nav.energy)
-        u = at(self.u_ref) + self.gain * (nav.range_to_go - self._predict(nav, at)) / at(self.f3)
+        correction = self.gain * (nav.range_to_go - self._predict(nav, at)) / at(self.f3)
+        u = at(self.u_ref) + jnp.where(nav.speed > self.cutoff_speed, correction, 0.0)
         return bank_of_lift_fraction(u)
 
 

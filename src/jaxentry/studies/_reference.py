@@ -130,6 +130,7 @@ def tracking_reference(
     bank_limits: BankLimits | None = None,
     target: tuple[ArrayLike, ArrayLike] | None = None,
     gain: ArrayLike = 4.0,
+    cutoff_speed: ArrayLike | None = None,
     nodes: int = 40,
     cycle: float = 1.0,
     substeps: int = 2,
@@ -151,6 +152,12 @@ def tracking_reference(
             point on the entry's great circle at the reference's own range (refined
             ``iterations`` times, as reversals change the range).
         gain: the tracking law's over-control gain (Apollo's K3) [-].
+        cutoff_speed: the law flies the reference's bank below this speed
+            [length/time] (:class:`~jaxentry.guidance.ReferenceTracking`); by default
+            2.5 times ``final_speed``. On the guidance guide's case (600 m/s end speed)
+            a 1,500 m/s cutoff more than halved the dispersed median range error and
+            made the flights smooth in the gain (``benchmarks/montecarlo.py``); 0
+            corrects to the end.
         nodes: where the range sensitivities are taken (each a differentiated flight
             from there), evenly spaced in cycles along the reference, >= 4; the tables
             hold every cycle, the sensitivities interpolated between nodes.
@@ -236,6 +243,7 @@ def tracking_reference(
         f2=spread(f2),
         f3=spread(f3),
         gain=gain,
+        cutoff_speed=2.5 * jnp.asarray(final_speed) if cutoff_speed is None else cutoff_speed,
     )
     return TrackingReference(
         guidance=guidance,
