@@ -45,6 +45,7 @@ _NAMESPACES = (
     "planets",
     "programs",
     "guidance",
+    "dispersions",
     "paper",
     "approximations",
     "plot",

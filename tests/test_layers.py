@@ -22,7 +22,16 @@ import jaxentry
 LAYERS = ("core", "models", "equations", "solvers", "studies", "plot", "cli")
 TOP = ("plot", "cli")  # may import the package root and the public modules
 RANK = {name: i for i, name in enumerate(LAYERS)}
-PUBLIC = ("aero", "atmosphere", "planets", "programs", "guidance", "paper", "approximations")
+PUBLIC = (
+    "aero",
+    "atmosphere",
+    "planets",
+    "programs",
+    "guidance",
+    "dispersions",
+    "paper",
+    "approximations",
+)
 PLOTTING = ("matplotlib",)
 SRC = Path(jaxentry.__file__).parent
 

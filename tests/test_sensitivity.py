@@ -136,3 +136,54 @@ def test_speed_at_altitude_uses_every_solver_option(problem):
     np.testing.assert_allclose(sens.outputs[:2], same, rtol=1e-12)
     jac = jax.jacfwd(lambda x: at(x, dtmax=0.5, adjoint=diffrax.ForwardMode(), **kw))(x0)
     np.testing.assert_allclose(sens.jacobian[:2], np.asarray(jac), rtol=1e-10)
+
+
+def test_declared_dispersions_by_rounds_equal_one_block(problem):
+    """A campaign of declared dispersions (normal, truncated normal, relative uniform and
+    a density profile) run by rounds until the heat load's mean is known to 0.25 % (95 %
+    BCa interval): it stops at the first round that meets the target, and its samples and
+    outputs are, bit for bit, the first ones of the same campaign run as one block. One
+    sample's outputs equal a direct solve of the dispersed problem."""
+    from jaxentry.dispersions import (  # noqa: PLC0415
+        Convergence,
+        DensityProfile,
+        Dispersions,
+        Normal,
+        TruncatedNormal,
+        Uniform,
+    )
+
+    disp = Dispersions(
+        {
+            "entry.speed": Normal(20.0),
+            "entry.flight_path_angle": TruncatedNormal(2e-4, -6e-4, 6e-4),
+            "vehicle.area_over_mass": Uniform(-0.03, 0.03, relative=True),
+            "planet.atmosphere": DensityProfile(0.05, 60e3, np.linspace(0.0, 600e3, 11)),
+        }
+    )
+    until = Convergence("heat_load", half_width=2.5e-3, batch=32, min_samples=32)
+    kw = dict(outputs=["peak_load_factor", "heat_load"], dispersions=disp, floor_altitude=FLOOR)
+    key = jax.random.key(7)
+    rounds = je.monte_carlo(*problem, key, n=256, until=until, **kw)
+    hist = np.array(rounds.convergence)
+    half = 0.5 * (hist[:, 3] - hist[:, 2])
+    assert rounds.converged and 2 <= len(hist) < 8
+    assert np.all(half[:-1] > 2.5e-3 * np.abs(hist[:-1, 1])) and half[-1] <= 2.5e-3 * hist[-1, 1]
+    m = int(hist[-1, 0])
+    assert rounds.values.shape == (m, 2) and rounds.ok.all()
+    block = je.monte_carlo(*problem, key, n=m + 32, **kw)
+    np.testing.assert_array_equal(rounds.samples, block.samples[:m])
+    np.testing.assert_array_equal(rounds.values, block.values[:m])
+    assert rounds.parameter_names == block.parameter_names
+    assert rounds.parameter_names[3] == "planet.atmosphere@0"
+    # the statistic at the stop, and its interval, are those the result reports
+    est, lo, hi = rounds.interval("heat_load")
+    np.testing.assert_allclose([est, lo, hi], hist[-1, 1:], rtol=1e-12)
+    # sample 5 flown directly: the draws applied by hand to the problem
+    draws = {k: v[5] for k, v in disp.draw(key, np.arange(6)).items()}
+    pl, veh, ent, _ = disp.apply((*problem, None), draws)
+    direct = je.metrics(pl, veh, ent, floor_altitude=FLOOR)
+    np.testing.assert_allclose(
+        rounds.values[5], [float(direct.peak_load_factor), float(direct.heat_load)], rtol=1e-9
+    )
+    np.testing.assert_allclose(rounds.samples[5, 0], float(ent.speed), rtol=1e-15)

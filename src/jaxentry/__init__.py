@@ -12,6 +12,7 @@ from . import (
     aero,
     approximations,
     atmosphere,
+    dispersions,
     guidance,
     paper,
     planets,
@@ -53,6 +54,7 @@ from .solvers._trajectory_3d import Trajectory3D
 from .studies._corridor import Corridor, CorridorLimit, corridor
 from .studies._fit import FitResult, FitTarget, fit_lift_program
 from .studies._grid import Grid
+from .studies._monte_carlo import MonteCarloResult, monte_carlo
 from .studies._optimise import (
     Constraint,
     OptimiseResult,
@@ -66,10 +68,8 @@ from .studies._optimise import (
 from .studies._reference import TrackingReference, tracking_reference
 from .studies._sensitivity import (
     LinearCovariance,
-    MonteCarloResult,
     Sensitivities,
     linear_covariance,
-    monte_carlo,
     sensitivities,
     set_parameters,
 )
@@ -103,6 +103,7 @@ __all__ = [
     "aero",
     "approximations",
     "atmosphere",
+    "dispersions",
     "guidance",
     "fly_guided",
     "GuidedFlight",

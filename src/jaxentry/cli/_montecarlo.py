@@ -12,7 +12,7 @@ from ..models._state import EntryState
 from ..models._vehicle import Vehicle
 from ..plot import monte_carlo_hist
 from ..solvers._metrics import MetricsOptions
-from ..studies._sensitivity import monte_carlo
+from ..studies._monte_carlo import monte_carlo
 from . import _checks as check
 from ._cluster import add_stream_flags, check_stream_flags, join_cluster
 from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units

@@ -9,7 +9,8 @@ import numpy as np
 from jaxtyping import ArrayLike
 
 from ..models._planet import Planet
-from ..studies._sensitivity import LinearCovariance, MonteCarloResult
+from ..studies._monte_carlo import MonteCarloResult
+from ..studies._sensitivity import LinearCovariance
 from ._mpl import figure_of, subplots
 from ._units import Units, quantity, units_of
 

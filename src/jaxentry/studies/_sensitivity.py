@@ -18,15 +18,14 @@ first crossing of altitude H, by :func:`jaxentry.solve_exact`).
 * :func:`sensitivities`: the Jacobian d outputs / d inputs by forward (``jax.jacfwd`` with
   ``diffrax.ForwardMode``) or reverse mode (``jax.jacrev``), with the normalised table of
   elasticities (x_j / y_i) dy_i/dx_j.
-* :func:`monte_carlo`: Gaussian dispersions of the inputs drawn with a ``jax.random`` key,
-  evaluated with :func:`jaxentry.sweep`; means, standard deviations, percentiles.
+* :func:`jaxentry.monte_carlo` (``_monte_carlo.py``) draws dispersions of the same named
+  inputs and evaluates the same outputs.
 * :func:`linear_covariance`: J Sigma J^T about the nominal, to set beside the Monte Carlo.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
 import re
 from collections.abc import Sequence
 
@@ -35,7 +34,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
+from jaxtyping import Array, ArrayLike, Float
 
 from ..models._planet import Planet
 from ..models._programs import AbstractSchedule, ConstantSchedule
@@ -47,14 +46,12 @@ from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import Metrics, metrics
 from ..solvers._metrics_result import Metrics3D
 from ..solvers._options import SolverOptions, resolve_options
-from ._stragglers import BUDGET_STATUSES, DEFAULT_FIRST_PASS_STEPS, OptionsBudget, TwoPass
+from ._stragglers import BUDGET_STATUSES
 
 __all__ = [
     "Sensitivities",
-    "MonteCarloResult",
     "LinearCovariance",
     "sensitivities",
-    "monte_carlo",
     "linear_covariance",
     "get_parameter",
     "set_parameters",
@@ -331,43 +328,6 @@ def sensitivities(
     return Sensitivities(J, el, y, x, fn.names, names, mode)
 
 
-@dataclasses.dataclass(frozen=True)
-class MonteCarloResult:
-    """Monte Carlo dispersion results (numpy arrays).
-
-    Attributes:
-        samples: drawn inputs, shape (N, n).
-        values: outputs per sample, shape (N, m); NaN rows failed.
-        ok: samples whose solves ended normally (metrics status a normal end, every
-            requested altitude reached) with finite outputs; the statistics use only these.
-        mean, std, covariance: of the outputs (ddof = 1).
-        percentiles: dict percentile -> (m,) array.
-        output_names, parameter_names: names, in order.
-        two_pass: the sweep's :class:`~jaxentry.studies._stragglers.TwoPass` (samples
-            re-run with the full step budget), or None for a single pass.
-    """
-
-    samples: np.ndarray
-    values: np.ndarray
-    ok: np.ndarray
-    mean: np.ndarray
-    std: np.ndarray
-    covariance: np.ndarray
-    percentiles: dict
-    output_names: tuple[str, ...]
-    parameter_names: tuple[str, ...]
-    two_pass: TwoPass | None = None
-
-    def rows(self) -> list[dict]:
-        """One row per output: mean, std and the percentiles."""
-        out = []
-        for i, o in enumerate(self.output_names):
-            row = {"output": o, "mean": float(self.mean[i]), "std": float(self.std[i])}
-            row |= {f"p{q:g}": float(v[i]) for q, v in self.percentiles.items()}
-            out.append(row)
-        return out
-
-
 def _covariance(names, std, covariance):
     n = len(names)
     if (std is None) == (covariance is None):
@@ -385,118 +345,6 @@ def _covariance(names, std, covariance):
     ):
         raise ValueError(f"covariance must be a symmetric positive semi-definite {n}x{n} matrix")
     return c
-
-
-def monte_carlo(
-    planet: Planet,
-    vehicle: Vehicle,
-    entry: EntryState | EntryState3D,
-    key: PRNGKeyArray,
-    *,
-    parameters: Sequence[str],
-    outputs: Sequence[str],
-    bank: AbstractSchedule | Float[ArrayLike, ""] | None = None,
-    n: int = 1000,
-    std: Float[ArrayLike, " n"] | None = None,
-    covariance: Float[ArrayLike, "n n"] | None = None,
-    percentiles: Sequence[float] = (1.0, 5.0, 50.0, 95.0, 99.0),
-    limits: Limits | None = None,
-    options: SolverOptions | None = None,
-    floor_altitude: Float[ArrayLike, ""] | None = None,
-    batch_size: int = 64,
-    first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
-    out: str | os.PathLike | None = None,
-    resume: bool = False,
-    chunk_size: int | None = None,
-    progress: bool | None = None,
-    **option_kwargs,
-) -> MonteCarloResult:
-    """Gaussian dispersions of the named inputs about the nominal, propagated exactly.
-
-    Samples ``x = x0 + L z`` with ``z ~ N(0, I)`` from ``key`` (``L L^T = covariance``, or
-    ``diag(std**2)``), and evaluates the outputs for every sample with
-    :func:`jaxentry.sweep` (fixed-size compiled chunks). Statistics use the samples that
-    ended normally (``ok``); failed ones keep their status and NaN outputs. ``limits``
-    and ``options`` (or ``floor_altitude`` and option keywords) as for
-    :func:`sensitivities`. ``first_pass_steps`` as for :func:`jaxentry.sweep`: samples that
-    reach that step budget re-run with the full ``max_steps`` in a compact second pass
-    (``two_pass`` of the result counts them); the values are those of one full pass.
-    ``bank`` as for :func:`sensitivities`: a 3-DOF entry's bank program, whose leaves can
-    be dispersed (``"bank.value"``, ``"bank.switches[0]"``, ...).
-    ``out``, ``resume``, ``chunk_size`` as for :func:`jaxentry.sweep`: the samples'
-    outputs are streamed to the directory ``out`` chunk by chunk, and a rerun with
-    ``resume=True`` (same arguments, same key) computes only the chunks not yet written,
-    with the same draws, so its statistics equal an uninterrupted campaign's.
-    ``progress`` as for :func:`jaxentry.sweep`.
-    """
-    from ._sweep import sweep  # noqa: PLC0415
-
-    if not isinstance(n, int) or n < 2:
-        raise ValueError(f"n must be an int >= 2; got {n!r}")
-    names = tuple(parameters)
-    cov = _covariance(names, std, covariance)
-    problem = _problem(planet, vehicle, entry, bank, tuple(outputs))
-    x0 = np.asarray(jnp.stack([get_parameter(problem, p) for p in names]))
-    w, v = np.linalg.eigh(cov)
-    L = v * np.sqrt(np.clip(w, 0.0, None))
-    z = np.asarray(jax.random.normal(key, (n, len(names))))
-    xs = x0[None, :] + z @ L.T
-    lim = resolve_limits(limits, dict(floor_altitude=floor_altitude), "monte_carlo")
-    opts = resolve_options(options, option_kwargs, "monte_carlo")
-    fn = _make_outputs(outputs, lim, opts, False)
-    sample = _Sample(fn, names, entry, problem[3])
-    stream = {} if out is None else dict(out=out, resume=resume, chunk_size=chunk_size)
-    res = sweep(
-        planet, vehicle, jnp.asarray(xs), in_axes=(None, None, 0), fn=sample,
-        batch_size=batch_size, chunks_per_call=1, first_pass_steps=first_pass_steps,
-        progress=progress, **stream,
-    )  # fmt: skip
-    if out is not None:
-        res = res.load()  # raises, naming them, if chunks failed
-    values, ok_solve, _ = (np.asarray(a) for a in res.outputs)
-    ok = ok_solve & np.all(np.isfinite(values), axis=1)
-    vals = values[ok]
-    if vals.shape[0] < 2:
-        raise ValueError("fewer than two samples ended normally; check the dispersions")
-    return MonteCarloResult(
-        samples=xs,
-        values=np.where(ok[:, None], values, np.nan),
-        ok=ok,
-        mean=vals.mean(axis=0),
-        std=vals.std(axis=0, ddof=1),
-        covariance=np.atleast_2d(np.cov(vals, rowvar=False)),
-        percentiles={float(q): np.percentile(vals, q, axis=0) for q in percentiles},
-        output_names=fn.names,
-        parameter_names=names,
-        two_pass=res.two_pass,
-    )
-
-
-class _Sample(eqx.Module):
-    """One Monte Carlo sample: ``(planet, vehicle, x) -> fn.evaluate`` at the drawn ``x``.
-
-    A :class:`~jaxentry.studies._stragglers.StepBudget`, so that the sweep runs it in two
-    passes (samples that reach a small step budget re-run with the full one).
-    """
-
-    fn: _Outputs
-    names: tuple[str, ...] = eqx.field(static=True)
-    entry: EntryState | EntryState3D
-    bank: AbstractSchedule | None = None
-
-    def __call__(self, planet, vehicle, x):
-        problem = (planet, vehicle, self.entry, self.bank)
-        return self.fn.evaluate(*set_parameters(problem, self.names, x))
-
-    @property
-    def max_steps(self) -> int:
-        return self.fn.options.max_steps
-
-    def with_max_steps(self, max_steps: int) -> _Sample:
-        return OptionsBudget(self, ("fn", "options")).with_max_steps(max_steps)
-
-    def over_budget(self, outputs) -> np.ndarray:
-        return np.asarray(outputs[2], bool)
 
 
 @dataclasses.dataclass(frozen=True)

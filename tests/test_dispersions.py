@@ -1,0 +1,222 @@
+"""Declared dispersions (issue 12, item 2): distributions against scipy, one stream per
+input, per-sample keys, density profiles, bootstrap intervals at their nominal coverage.
+
+Everything here draws or resamples (no trajectory is flown), so it runs in the default
+tier; the campaigns that fly the draws are in ``test_sensitivity.py`` (slow).
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy import stats
+
+import jaxentry as je
+from jaxentry.dispersions import (
+    Convergence,
+    DensityProfile,
+    Dispersions,
+    Normal,
+    TruncatedNormal,
+    Uniform,
+    bootstrap_interval,
+    stream_id,
+)
+
+KEY = jax.random.key(2026)
+N = 20_000
+
+
+def _draws(dist, n=N, key=KEY):
+    return np.asarray(Dispersions({"entry.speed": dist}).draw(key, np.arange(n))["entry.speed"])
+
+
+@pytest.mark.parametrize(
+    ("dist", "ref"),
+    [
+        (Normal(5.0, mean=1.0), stats.norm(1.0, 5.0)),
+        (Uniform(-0.03, 0.05), stats.uniform(-0.03, 0.08)),
+        # an asymmetric truncation, so a wrong mean or bound handling shows
+        (TruncatedNormal(2.0, -1.0, 5.0, mean=0.5), stats.truncnorm(-0.75, 2.25, 0.5, 2.0)),
+    ],
+)
+def test_distributions_against_scipy(dist, ref):
+    x = _draws(dist)
+    # Kolmogorov-Smirnov against scipy's distribution (fixed seed: a wrong law fails with
+    # p far below 1e-3 at this N)
+    assert stats.kstest(x, ref.cdf).pvalue > 1e-3
+    mean, std = dist.moments()
+    np.testing.assert_allclose([mean, std], [ref.mean(), ref.std()], rtol=1e-12)
+    se = std / np.sqrt(N)
+    assert abs(x.mean() - mean) < 4 * se
+    assert x.min() >= ref.support()[0] and x.max() <= ref.support()[1]
+
+
+def test_one_stream_per_input_and_one_key_per_sample():
+    a = Dispersions({"entry.speed": Normal(5.0), "entry.flight_path_angle": Normal(1e-3)})
+    b = Dispersions(  # another input added, the order changed
+        {
+            "vehicle.area_over_mass": Uniform(-0.05, 0.05, relative=True),
+            "entry.flight_path_angle": Normal(1e-3),
+            "entry.speed": Normal(5.0),
+        }
+    )
+    da, db = a.draw(KEY, np.arange(100)), b.draw(KEY, np.arange(100))
+    for name in a.names:
+        np.testing.assert_array_equal(da[name], db[name])
+    # the inputs' streams are independent of each other
+    assert abs(np.corrcoef(da["entry.speed"], da["entry.flight_path_angle"])[0, 1]) < 0.3
+    # sample i is the same whatever else is drawn with it: a campaign in rounds, or split
+    # over devices, draws exactly the samples of one block
+    part = a.draw(KEY, np.array([7, 42, 99]))
+    np.testing.assert_array_equal(part["entry.speed"], np.asarray(da["entry.speed"])[[7, 42, 99]])
+    # another key, other draws; the stream number is a stable function of the name
+    assert not np.array_equal(a.draw(jax.random.key(1), np.arange(100))["entry.speed"],
+                              da["entry.speed"])  # fmt: skip
+    assert stream_id("entry.speed") == stream_id(" entry.speed ") != stream_id("entry.Speed")
+    digest = hashlib.blake2b(b"entry.speed", digest_size=4).digest()
+    assert stream_id("entry.speed") == int.from_bytes(digest, "little")
+
+
+def test_apply_adds_scales_and_perturbs_the_atmosphere():
+    planet, vehicle, entry, _ = je.paper.case(3)
+    problem = (planet, vehicle, entry, None)
+    nodes = np.linspace(0.0, 600e3, 7)
+    disp = Dispersions(
+        {
+            "entry.speed": Normal(50.0),
+            "vehicle.area_over_mass": Uniform(-0.05, 0.05, relative=True),
+            "planet.atmosphere": DensityProfile(0.1, 100e3, nodes),
+        }
+    )
+    draws = {k: v[3] for k, v in disp.draw(KEY, np.arange(5)).items()}
+    pl, veh, ent, _ = disp.apply(problem, draws)
+    assert float(ent.speed) == float(entry.speed) + float(draws["entry.speed"])
+    np.testing.assert_allclose(
+        float(veh.area_over_mass),
+        float(vehicle.area_over_mass) * (1 + float(draws["vehicle.area_over_mass"])),
+        rtol=1e-15,
+    )
+    atm = pl.atmosphere
+    assert isinstance(atm, je.atmosphere.Perturbed)
+    f = np.asarray(draws["planet.atmosphere"])
+    # exact at the nodes, held beyond them
+    ratio = np.asarray(atm.density(nodes) / planet.atmosphere.density(nodes))
+    np.testing.assert_allclose(np.log(ratio), f, rtol=0, atol=1e-13)
+    beyond = atm.density(jnp.array([-1e3, 700e3])) / planet.atmosphere.density(
+        jnp.array([-1e3, 700e3])
+    )
+    np.testing.assert_allclose(np.log(np.asarray(beyond)), f[[0, -1]], atol=1e-13)
+    # between nodes: smooth (C1) and within the range of its neighbours' cubic
+    mid = 0.5 * (nodes[2] + nodes[3])
+    g = jax.grad(lambda h: jnp.log(atm.factor(h)))
+    lo, hi = g(nodes[3] - 1e-3), g(nodes[3] + 1e-3)
+    np.testing.assert_allclose(float(lo), float(hi), rtol=1e-4, atol=1e-12)
+    assert np.isfinite(float(atm.density(mid)))
+    # the table of samples names the profile's nodes
+    cols, table = disp.columns(disp.draw(KEY, np.arange(5)))
+    assert cols[0] == "entry.speed" and cols[2] == "planet.atmosphere@0"
+    assert table.shape == (5, 2 + nodes.size)
+
+
+def test_density_profile_covariance():
+    nodes = np.array([0.0, 20e3, 40e3, 80e3])
+    prof = DensityProfile(0.05, 30e3, nodes)
+    f = np.asarray(Dispersions({"planet.atmosphere": prof}).draw(KEY, np.arange(N))[
+        "planet.atmosphere"])  # fmt: skip
+    d = (nodes[:, None] - nodes[None, :]) / 30e3
+    want = 0.05**2 * np.exp(-0.5 * d * d)
+    # sample covariance: standard error sqrt((s_ii s_jj + s_ij^2) / N) per entry
+    se = np.sqrt((np.outer(np.diag(want), np.diag(want)) + want**2) / N)
+    assert np.all(np.abs(np.cov(f, rowvar=False) - want) < 4 * se)
+    assert abs(f.mean()) < 4 * 0.05 / np.sqrt(N)
+
+
+@pytest.mark.parametrize("level", [0.9, 0.5])
+def test_bootstrap_interval_covers_the_true_mean_at_its_nominal_rate(level):
+    """400 independent samples of 60 from a skewed truncated normal (true mean known in
+    closed form): the BCa interval must cover it at the nominal rate, within four binomial
+    standard errors (0.9: 0.84-0.96; 0.5: 0.40-0.60). A 50 % interval checks that the
+    level is honoured, not just that intervals are wide."""
+    dist = TruncatedNormal(1.0, -0.5, 4.0)
+    true = dist.moments()[0]
+    reps, n = 400, 60
+    x = _draws(dist, reps * n).reshape(reps, n)
+    hits = 0
+    for r in range(reps):
+        _, lo, hi = bootstrap_interval(x[r], "mean", level=level, resamples=999, seed=r)
+        hits += lo <= true <= hi
+    rate = hits / reps
+    sd = np.sqrt(level * (1 - level) / reps)
+    assert abs(rate - level) < 4 * sd, rate
+
+
+def test_bootstrap_percentile_and_statistics():
+    x = _draws(Normal(1.0), 4000)
+    est, lo, hi = bootstrap_interval(x, "p90")
+    assert lo < est < hi
+    assert lo < stats.norm.ppf(0.9) < hi  # the true 90th percentile, 1.2816
+    est, lo, hi = bootstrap_interval(x, "std")
+    assert lo < 1.0 < hi and hi - lo < 0.1
+    assert bootstrap_interval(np.full(10, 3.0)) == (3.0, 3.0, 3.0)
+    # the same seed, the same interval
+    assert bootstrap_interval(x[:500], seed=4) == bootstrap_interval(x[:500], seed=4)
+
+
+def test_bad_dispersions_are_refused_naming_the_argument():
+    with pytest.raises(ValueError, match="Normal std must be a finite number > 0"):
+        Normal(-1.0)
+    with pytest.raises(ValueError, match="low < high"):
+        Uniform(1.0, 0.0)
+    with pytest.raises(ValueError, match="TruncatedNormal needs low < high"):
+        TruncatedNormal(1.0, 2.0, 2.0)
+    with pytest.raises(ValueError, match="correlation_length must be a finite number > 0"):
+        DensityProfile(0.05, 0.0, [0.0, 1e3])
+    with pytest.raises(ValueError, match="strictly increasing"):
+        DensityProfile(0.05, 1e3, [1e3, 0.0])
+    with pytest.raises(ValueError, match="must be a DensityProfile"):
+        Dispersions({"planet.atmosphere": Normal(1.0)})
+    with pytest.raises(ValueError, match="disperses 'planet.atmosphere' only"):
+        Dispersions({"entry.speed": DensityProfile(0.05, 1e3, [0.0, 1e3])})
+    with pytest.raises(TypeError, match=r"dispersions\['entry.speed'\] must be a distribution"):
+        Dispersions({"entry.speed": 5.0})
+    with pytest.raises(ValueError, match="must look like"):
+        Dispersions({"speed": Normal(1.0)})
+    with pytest.raises(ValueError, match="non-empty"):
+        Dispersions({})
+    with pytest.raises(ValueError, match="statistic must be"):
+        bootstrap_interval([1.0, 2.0], "p101")
+    with pytest.raises(ValueError, match="at least 2 finite"):
+        bootstrap_interval([1.0, np.nan])
+    with pytest.raises(ValueError, match="level must be in"):
+        bootstrap_interval([1.0, 2.0], level=1.5)
+    with pytest.raises(ValueError, match="half_width must be > 0"):
+        Convergence("heat_load", half_width=0.0)
+    with pytest.raises(ValueError, match="batch must be an int >= 2"):
+        Convergence("heat_load", batch=1)
+
+
+def test_monte_carlo_refuses_bad_campaigns_before_compiling():
+    planet, vehicle, entry, _ = je.paper.case(3)
+    args = (planet, vehicle, entry, KEY)
+    disp = {"entry.speed": Normal(5.0)}
+    with pytest.raises(ValueError, match="not both"):
+        je.monte_carlo(*args, outputs=["heat_load"], dispersions=disp, std=[1.0])
+    with pytest.raises(ValueError, match="until= needs dispersions="):
+        je.monte_carlo(*args, parameters=["entry.speed"], outputs=["heat_load"], std=[1.0],
+                       until=Convergence("heat_load"))  # fmt: skip
+    with pytest.raises(ValueError, match="until.output must be one of"):
+        je.monte_carlo(*args, outputs=["heat_load"], dispersions=disp,
+                       until=Convergence("peak_load_factor"))  # fmt: skip
+    with pytest.raises(ValueError, match="has no 'mass'"):
+        je.monte_carlo(*args, outputs=["heat_load"], dispersions={"entry.mass": Normal(1.0)})
+    with pytest.raises(ValueError, match="differ from the dispersions' inputs"):
+        je.monte_carlo(*args, outputs=["heat_load"], dispersions=disp,
+                       parameters=["entry.flight_path_angle"])  # fmt: skip
+    with pytest.raises(ValueError, match="does not take out="):
+        je.monte_carlo(*args, outputs=["heat_load"], dispersions=disp, out="x",
+                       until=Convergence("heat_load"))  # fmt: skip
