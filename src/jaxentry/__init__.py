@@ -27,6 +27,7 @@ from .core._status import (
     status_message,
 )
 from .core._validate import Rule
+from .equations._capture_burns import CaptureBurns, capture_burns
 from .equations._formulas import dynamic_pressure, stagnation_pressure
 from .equations._problem import EntryProblem
 from .equations._radiative import TauberSutton, radiative_heat_rate
@@ -103,6 +104,8 @@ __all__ = [
     "aero",
     "approximations",
     "atmosphere",
+    "capture_burns",
+    "CaptureBurns",
     "dispersions",
     "guidance",
     "fly_guided",
