@@ -220,3 +220,52 @@ def test_monte_carlo_refuses_bad_campaigns_before_compiling():
     with pytest.raises(ValueError, match="does not take out="):
         je.monte_carlo(*args, outputs=["heat_load"], dispersions=disp, out="x",
                        until=Convergence("heat_load"))  # fmt: skip
+
+
+@pytest.mark.slow
+def test_cli_campaign_of_declared_laws_stops_when_converged(tmp_path, capsys):
+    """``jaxentry montecarlo`` with declared laws, a density profile and ``--until``: it
+    stops at the first round whose interval meets the target, writes one CSV row per
+    sample run (the profile's nodes as columns) and the convergence figure."""
+    from jaxentry.cli import main  # noqa: PLC0415
+
+    args = [
+        "montecarlo", "--samples", "256", "--batch-size", "32", "--rtol", "1e-6",
+        "--dispersion", "entry.speed", "normal", "20",
+        "--dispersion", "vehicle.area_over_mass", "uniform", "-0.03", "0.03", "relative",
+        "--density-profile", "0.05", "40000",
+        "--until", "peak_heat_rate", "mean", "0.002", "--round-size", "32",
+        "--output", str(tmp_path / "mc.csv"),
+        "--convergence-figure", str(tmp_path / "conv.png"),
+    ]  # fmt: skip
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "mean of peak_heat_rate" in out and ": converged" in out, out
+    rows = (tmp_path / "mc.csv").read_text().splitlines()
+    header = rows[0].split(",")
+    assert header[:3] == ["entry.speed", "vehicle.area_over_mass", "planet.atmosphere@0"]
+    m = len(rows) - 1
+    assert m % 32 == 0 and 32 < m < 256, m
+    assert f"after {m} samples" in out
+    assert (tmp_path / "conv.png").stat().st_size > 10_000
+
+
+def test_cli_declared_laws_from_a_config_file(tmp_path, capsys, monkeypatch):
+    """The declared laws and the stop rule read from ``--config campaign.toml``, checked
+    by flag before anything is compiled."""
+    from jaxentry.cli import main  # noqa: PLC0415
+
+    monkeypatch.chdir(tmp_path)
+    cfg = tmp_path / "campaign.toml"
+    cfg.write_text(
+        'dispersion = [["entry.speed", "normal", "20"], '
+        '["vehicle.area_over_mass", "uniform", "0.03", "-0.03", "relative"]]\n'
+        'until = ["peak_heat_rate", "p99", "0.01"]\n'
+    )
+    assert main(["montecarlo", "--config", str(cfg)]) == 2
+    err = capsys.readouterr().err
+    assert "--dispersion vehicle.area_over_mass: Uniform needs low < high" in err, err
+    cfg.write_text('dispersion = [["entry.speed", "normal", "20"]]\nuntil = ["x", "p99", "0.01"]\n')
+    assert main(["montecarlo", "--config", str(cfg)]) == 2
+    assert "--until OUTPUT must be one of --outputs" in capsys.readouterr().err
+    assert not (tmp_path / "montecarlo.csv").exists()

@@ -191,6 +191,26 @@ def test_cli_refuses_to_overwrite_a_run(tmp_path, capsys):
         (["--disperse", "entry.sped", "1"], "--disperse 'entry.sped'"),
         (["--resume"], "--resume needs --out DIR"),
         (["--angle", "-95"], r"--angle must lie in \[-90, 90\]"),
+        (["--dispersion", "entry.speed", "gamma", "1"], "--dispersion entry.speed: the law"),
+        (["--dispersion", "entry.speed", "uniform", "1"], "uniform takes 2 number"),
+        (["--dispersion", "entry.speed", "normal", "x"], "normal: not numbers"),
+        (["--dispersion", "entry.speed", "normal", "-1"], "Normal std must be a finite"),
+        (
+            ["--dispersion", "entry.speed", "normal", "1", "--disperse", "entry.speed", "1"],
+            "do not mix",
+        ),
+        (["--dispersion", "entry.sped", "normal", "1"], "--dispersion 'entry.sped'"),
+        (["--density-profile", "0.05", "-1"], "--density-profile LENGTH must be > 0"),
+        (
+            ["--until", "heat_load", "mean", "0.01", "--dispersion", "entry.speed", "normal", "1"],
+            "--until OUTPUT must be one of --outputs",
+        ),
+        (["--until", "peak_heat_rate", "mean", "0.01"], "--until needs declared laws"),
+        (
+            ["--until", "peak_heat_rate", "p200", "0.01", "--density-profile", "0.05", "1e4"],
+            "--until: statistic must be",
+        ),
+        (["--convergence-figure", "c.png"], "--convergence-figure needs --until"),
     ],
 )
 def test_cli_montecarlo_bad_input(tmp_path, capsys, monkeypatch, args, message):

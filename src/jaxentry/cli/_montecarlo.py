@@ -1,4 +1,9 @@
-"""``jaxentry montecarlo``: a Monte Carlo campaign of one entry, streamed and resumable."""
+"""``jaxentry montecarlo``: a Monte Carlo campaign of one entry, streamed and resumable.
+
+Dispersions are Gaussian (``--disperse NAME STD``) or declared laws (``--dispersion NAME
+normal|uniform|truncnormal ... [relative]``, ``--density-profile``), and a campaign of
+declared laws can stop when a statistic has converged (``--until``).
+"""
 
 from __future__ import annotations
 
@@ -10,8 +15,10 @@ import numpy as np
 from ..models._aero import Constant
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ..plot import monte_carlo_hist
+from ..plot import monte_carlo_convergence, monte_carlo_hist
 from ..solvers._metrics import MetricsOptions
+from ..studies._bootstrap import Convergence
+from ..studies._distributions import DensityProfile, Normal, TruncatedNormal, Uniform
 from ..studies._monte_carlo import monte_carlo
 from . import _checks as check
 from ._cluster import add_stream_flags, check_stream_flags, join_cluster
@@ -46,6 +53,24 @@ def register(sub) -> None:
                    help="an input and its standard deviation, in the input's unit (repeat "
                         "the flag; default: entry.speed 50 and entry.flight_path_angle "
                         "0.005 rad)")  # fmt: skip
+    p.add_argument("--dispersion", nargs="+", action="append",
+                   metavar=("NAME", "LAW"),
+                   help="an input and its declared law, its own random stream: "
+                        "'NAME normal STD', 'NAME uniform LOW HIGH' or 'NAME truncnormal STD "
+                        "LOW HIGH', in the input's unit, or as fractions of the nominal "
+                        "with a last word 'relative' (repeat the flag; not with "
+                        "--disperse)")  # fmt: skip
+    p.add_argument("--density-profile", nargs=2, type=float, metavar=("STD", "LENGTH"),
+                   help="disperse the density: log-density std (0.05 ~ 5 %%) correlated over "
+                        "LENGTH (m; ft for earth_1963), nodes every LENGTH/4 from 0 to "
+                        "--altitude (with --dispersion laws or alone)")  # fmt: skip
+    p.add_argument("--until", nargs=3, metavar=("OUTPUT", "STATISTIC", "HALF_WIDTH"),
+                   help="run by rounds of --round-size samples until the 95 %% bootstrap "
+                        "interval of STATISTIC (mean, std, median, p99, ...) of OUTPUT has a "
+                        "half-width <= HALF_WIDTH x |estimate| (--samples caps the "
+                        "campaign; not with --disperse or --out)")  # fmt: skip
+    p.add_argument("--round-size", type=int, default=256,
+                   help="samples per round with --until, >= 2")  # fmt: skip
     p.add_argument("--outputs", nargs="+", default=["peak_load_factor", "peak_heat_rate"],
                    help="metrics of every sample")  # fmt: skip
     p.add_argument("--samples", type=int, default=1000, help="number of samples, >= 2")
@@ -55,6 +80,9 @@ def register(sub) -> None:
     p.add_argument("--output", default="montecarlo.csv",
                    help="CSV path: one row per sample (inputs, outputs, ok)")  # fmt: skip
     p.add_argument("--figure", default=None, help="PNG path for the histograms")
+    p.add_argument("--convergence-figure", default=None,
+                   help="PNG path: the --until statistic and its interval against the "
+                        "number of samples")  # fmt: skip
     add_stream_flags(p)
     p.set_defaults(func=run, parser=p)
 
@@ -69,6 +97,68 @@ def _dispersions(values) -> tuple[list[str], list[float]]:
         names.append(name)
         stds.append(check.at_least(f"--disperse {name} STD", std, 0.0))
     return names, stds
+
+
+_LAWS = {"normal": (Normal, 1), "uniform": (Uniform, 2), "truncnormal": (TruncatedNormal, 3)}
+
+
+def _declared(args) -> dict | None:
+    """The ``--dispersion`` laws and ``--density-profile`` as a dispersions mapping (None
+    when neither is given), checked by flag."""
+    if not args.dispersion and args.density_profile is None:
+        return None
+    if args.disperse:
+        raise ValueError("--disperse (Gaussian) and --dispersion/--density-profile "
+                         "(declared laws) do not mix; use --dispersion NAME normal "
+                         "STD")  # fmt: skip
+    out = {}
+    for spec in args.dispersion or []:
+        name, rest = spec[0], [w.lower() for w in spec[1:]]
+        flag = f"--dispersion {name}"
+        relative = bool(rest) and rest[-1] == "relative"
+        rest = rest[:-1] if relative else rest
+        if not rest or rest[0] not in _LAWS:
+            raise ValueError(f"{flag}: the law must be one of {sorted(_LAWS)}; got {rest[:1]}")
+        law, count = _LAWS[rest[0]]
+        if len(rest) - 1 != count:
+            raise ValueError(f"{flag} {rest[0]} takes {count} number(s); got {rest[1:]}")
+        try:
+            values = [float(v) for v in rest[1:]]
+        except ValueError:
+            raise ValueError(f"{flag} {rest[0]}: not numbers: {rest[1:]}") from None
+        if name in out:
+            raise ValueError(f"{flag}: given twice")
+        try:
+            out[name] = law(*values, relative=relative)
+        except ValueError as exc:
+            raise ValueError(f"{flag}: {exc}") from None
+    if args.density_profile is not None:
+        std, length = args.density_profile
+        check.positive("--density-profile STD", std)
+        check.positive("--density-profile LENGTH", length)
+        nodes = np.arange(0.0, args.altitude + length / 4, length / 4)
+        out["planet.atmosphere"] = DensityProfile(std, length, nodes)
+    return out
+
+
+def _until(args, declared) -> Convergence | None:
+    if args.until is None:
+        return None
+    if declared is None:
+        raise ValueError("--until needs declared laws (--dispersion or --density-profile): "
+                         "they give every sample its own random key")  # fmt: skip
+    if args.out is not None:
+        raise ValueError("--until runs in memory by rounds; it does not take --out")
+    output, statistic, half = args.until
+    if output not in args.outputs:
+        raise ValueError(f"--until OUTPUT must be one of --outputs {args.outputs}; got {output!r}")
+    half = check.positive("--until HALF_WIDTH", float(half))
+    batch = check.count("--round-size", args.round_size, lo=2)
+    try:
+        return Convergence(output, statistic, half_width=half, relative=True, batch=batch,
+                           min_samples=min(batch, 64))  # fmt: skip
+    except ValueError as exc:
+        raise ValueError(f"--until: {exc}") from None
 
 
 def run(args) -> int:
@@ -88,9 +178,13 @@ def run(args) -> int:
     check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     check.count("--batch-size", args.batch_size)
     check_stream_flags(args)
-    names, stds = _dispersions(args.disperse)
-    if args.figure:
-        pyplot("--figure")
+    declared = _declared(args)
+    until = _until(args, declared)
+    names, stds = _dispersions(args.disperse) if declared is None else (None, None)
+    if args.convergence_figure and until is None:
+        raise ValueError("--convergence-figure needs --until")
+    if args.figure or args.convergence_figure:
+        pyplot("--figure" if args.figure else "--convergence-figure")
     writer = join_cluster(args)
     cd = args.drag_coefficient
     veh = Vehicle.from_ballistic_coefficient(
@@ -103,17 +197,25 @@ def run(args) -> int:
         stream = dict(out=args.out, resume=args.resume, chunk_size=args.chunk_size)
     try:
         mc = monte_carlo(pl, veh, entry, jax.random.key(args.seed), parameters=names,
-                         outputs=args.outputs, n=n, std=stds, batch_size=args.batch_size,
+                         outputs=args.outputs, n=n, std=stds, dispersions=declared,
+                         until=until, batch_size=args.batch_size,
                          options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2),
                          progress=progress_on(args), **stream)  # fmt: skip
     except ValueError as exc:  # name the flags: parameters / outputs are --disperse / --outputs
-        raise ValueError(str(exc).replace("parameter ", "--disperse ").replace(
+        flag = "--disperse " if declared is None else "--dispersion "
+        raise ValueError(str(exc).replace("parameter ", flag).replace(
             "output ", "--outputs ")) from None  # fmt: skip
     if not writer:
         return 0
     _write(mc, args.output)
-    print(render(mc.rows(), title=f"Monte Carlo: {n} samples, {int(mc.ok.sum())} ended "
+    n_run = mc.values.shape[0]
+    print(render(mc.rows(), title=f"Monte Carlo: {n_run} samples, {int(mc.ok.sum())} ended "
                                   "normally"))  # fmt: skip
+    if until is not None:
+        m, est, lo, hi = mc.convergence[-1]
+        state = "converged" if mc.converged else "not converged (--samples reached)"
+        print(f"{until.statistic} of {until.output}: {est:.6g}, 95 % interval [{lo:.6g}, "
+              f"{hi:.6g}] after {m} samples: {state}")  # fmt: skip
     print(f"wrote {args.output}")
     if args.figure:
         plt = pyplot("--figure")
@@ -121,6 +223,12 @@ def run(args) -> int:
         fig.savefig(args.figure, dpi=120)
         plt.close(fig)
         print(f"wrote {args.figure}")
+    if args.convergence_figure:
+        plt = pyplot("--convergence-figure")
+        fig = monte_carlo_convergence(mc, statistic=until.statistic, output=until.output)
+        fig.savefig(args.convergence_figure, dpi=120)
+        plt.close(fig)
+        print(f"wrote {args.convergence_figure}")
     return 0
 
 

@@ -12,12 +12,13 @@ ft-slug-s presets (:func:`units_of`). matplotlib is imported when a figure is dr
 * :func:`corridor_plot`: a :func:`jaxentry.corridor` against entry speed;
 * :func:`series_convergence`: the series' error against the exact solve, by order;
 * :func:`monte_carlo_hist`, :func:`monte_carlo_scatter`: :func:`jaxentry.monte_carlo`
-  outputs, with :func:`jaxentry.linear_covariance`.
+  outputs, with :func:`jaxentry.linear_covariance`; :func:`monte_carlo_convergence`: the
+  statistic of a campaign run by rounds (``until=``) and its interval.
 """
 
 from ._corridor import corridor_plot
 from ._histories import histories, history_values
-from ._monte_carlo import monte_carlo_hist, monte_carlo_scatter
+from ._monte_carlo import monte_carlo_convergence, monte_carlo_hist, monte_carlo_scatter
 from ._series import series_convergence, series_errors
 from ._sweep import OUTCOME_STYLE, sweep_map
 from ._units import FT_SLUG_S, SI, Units, units_of
@@ -32,6 +33,7 @@ __all__ = [
     "series_errors",
     "monte_carlo_hist",
     "monte_carlo_scatter",
+    "monte_carlo_convergence",
     "Units",
     "SI",
     "FT_SLUG_S",

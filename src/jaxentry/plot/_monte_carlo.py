@@ -1,4 +1,5 @@
-"""Monte Carlo dispersions: histograms, and a scatter with the covariance ellipses."""
+"""Monte Carlo dispersions: histograms, a scatter with the covariance ellipses, and the
+convergence of a campaign run by rounds."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["monte_carlo_hist", "monte_carlo_scatter", "ellipse"]
+__all__ = ["monte_carlo_hist", "monte_carlo_scatter", "monte_carlo_convergence", "ellipse"]
 
 
 def _index(names: Sequence[str], which: str | int, what: str) -> int:
@@ -172,6 +173,50 @@ def monte_carlo_scatter(
     ax.set_xlabel(xl)
     ax.set_ylabel(yl)
     ax.set_title("ellipses at " + ", ".join(f"{r:g}σ" for r in sigmas), fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def monte_carlo_convergence(
+    mc: MonteCarloResult,
+    *,
+    statistic: str | None = None,
+    output: str | None = None,
+    planet: Planet | None = None,
+    units: str | Units | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """The watched statistic of a campaign run by rounds, with its bootstrap interval,
+    against the number of samples.
+
+    Arguments:
+        mc: a :class:`~jaxentry.MonteCarloResult` of ``monte_carlo(..., until=...)``
+            (its ``convergence`` rows: samples, estimate, low, high).
+        statistic, output: the words for the label (e.g. ``"p99"``, ``"heat_load"``; the
+            output's display unit comes from its name).
+        planet, units: for the unit words, as for :func:`monte_carlo_hist`.
+        ax: axes to draw into; None: a new figure.
+
+    Returns:
+        The figure: the estimate per round (points) inside its interval (band).
+    """
+    if mc.convergence is None:
+        raise ValueError("mc: a campaign run with until= (it has no convergence rows)")
+    rows = np.asarray(mc.convergence, float)
+    u = units_of(planet, units)
+    label, scale = quantity(output, u) if output is not None else ("statistic", 1.0)
+    if ax is None:
+        fig, ax = subplots(figsize=(5.6, 3.6))
+    else:
+        fig = figure_of(ax)
+    n, est, lo, hi = rows.T
+    ax.fill_between(n, lo * scale, hi * scale, alpha=0.3, label="95 % bootstrap interval")
+    ax.plot(n, est * scale, "o-", label=f"{statistic or 'estimate'}")
+    ax.set_xlabel("samples")
+    ax.set_ylabel(f"{statistic} of {label}" if statistic else label)
+    done = "converged" if mc.converged else "not converged"
+    ax.set_title(f"{done} after {int(n[-1])} samples", fontsize=10)
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
