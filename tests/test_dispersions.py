@@ -269,3 +269,79 @@ def test_cli_declared_laws_from_a_config_file(tmp_path, capsys, monkeypatch):
     assert main(["montecarlo", "--config", str(cfg)]) == 2
     assert "--until OUTPUT must be one of --outputs" in capsys.readouterr().err
     assert not (tmp_path / "montecarlo.csv").exists()
+
+
+# -- differentiable campaign statistics ---------------------------------------------------
+
+
+def _campaign(theta, z):
+    """A stand-in campaign with a known smooth dependence on a design parameter."""
+    return theta[0] * jnp.exp(0.3 * z) + theta[1] ** 2 * z**2
+
+
+def test_campaign_statistics_against_references():
+    from scipy.stats.mstats import hdquantiles  # noqa: PLC0415
+
+    from jaxentry.dispersions import (  # noqa: PLC0415
+        campaign_mean,
+        smooth_quantile,
+        smoothed_probability,
+        tail_expectation,
+    )
+
+    x = _draws(TruncatedNormal(1.0, -1.0, 4.0), 301)
+    for q in (0.05, 0.5, 0.99):
+        np.testing.assert_allclose(float(smooth_quantile(x, q)), hdquantiles(x, [q])[0],
+                                   rtol=1e-12)  # fmt: skip
+    # the mean of the largest 10 %: 30.1 runs, the 31st with weight 0.1
+    s = np.sort(x)[::-1]
+    want = (s[:30].sum() + 0.1 * s[30]) / 30.1
+    np.testing.assert_allclose(float(tail_expectation(x, 0.1)), want, rtol=1e-13)
+    np.testing.assert_allclose(float(tail_expectation(x, 1.0)), x.mean(), rtol=1e-13)
+    assert float(smoothed_probability(x, 1.5, 1e-9)) == pytest.approx((x > 1.5).mean())
+    np.testing.assert_allclose(float(campaign_mean(x)), x.mean(), rtol=1e-14)
+    # failed runs (ok False, or NaN) are left out of every statistic
+    bad = np.concatenate([x, [np.nan, 1e9]])
+    ok = np.concatenate([np.ones(x.size, bool), [True, False]])
+    np.testing.assert_allclose(float(smooth_quantile(bad, 0.9, ok)), hdquantiles(x, [0.9])[0],
+                               rtol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(float(tail_expectation(bad, 0.1, ok)), want, rtol=1e-13)
+    np.testing.assert_allclose(float(campaign_mean(bad, ok)), x.mean(), rtol=1e-14)
+    # ... except a smoothed failure probability, where a failed run is a failure
+    p = float(smoothed_probability(bad, 1.5, 1e-9, ok))
+    assert p == pytest.approx(((x > 1.5).sum() + 2) / bad.size)
+    with pytest.raises(ValueError, match="q must be in"):
+        smooth_quantile(x, 1.0)
+    with pytest.raises(ValueError, match="fraction must be in"):
+        tail_expectation(x, 0.0)
+    with pytest.raises(ValueError, match="width must be > 0"):
+        smoothed_probability(x, 1.0, 0.0)
+
+
+@pytest.mark.parametrize("stat", ["mean", "quantile", "tail", "probability"])
+def test_campaign_statistic_gradients_match_central_differences(stat):
+    """Common random numbers: the draws fixed, the statistic's gradient with respect to the
+    design against central differences of the whole campaign (one failed run masked)."""
+    from jaxentry import dispersions as d  # noqa: PLC0415
+
+    z = jnp.asarray(_draws(Normal(1.0), 400))
+    ok = jnp.arange(400) != 17
+    fns = {
+        "mean": lambda v: d.campaign_mean(v, ok),
+        "quantile": lambda v: d.smooth_quantile(v, 0.99, ok),
+        "tail": lambda v: d.tail_expectation(v, 0.05, ok),
+        "probability": lambda v: d.smoothed_probability(v, 4.0, 0.5, ok),
+    }
+
+    def f(theta):
+        v = _campaign(theta, z)
+        return fns[stat](v.at[17].set(jnp.nan))  # run 17 failed: NaN, masked
+
+    theta = jnp.array([1.3, 0.7])
+    g = np.asarray(jax.grad(f)(theta))
+    assert np.all(np.isfinite(g))
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = 1e-6
+        fd = (float(f(theta + e)) - float(f(theta - e))) / 2e-6
+        np.testing.assert_allclose(g[j], fd, rtol=1e-6, atol=1e-9)

@@ -1,6 +1,7 @@
 """Sensitivities (forward and reverse vs central differences), Monte Carlo vs linear covariance."""
 
 import diffrax
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -187,3 +188,40 @@ def test_declared_dispersions_by_rounds_equal_one_block(problem):
         rounds.values[5], [float(direct.peak_load_factor), float(direct.heat_load)], rtol=1e-9
     )
     np.testing.assert_allclose(rounds.samples[5, 0], float(ent.speed), rtol=1e-15)
+
+
+def test_gradient_of_a_campaign_statistic_with_common_random_numbers(problem):
+    """A differentiable campaign: 24 dispersed entries (speed, and a density profile) flown
+    under ``jax.vmap`` with the draws held fixed, and the derivative of the Harrell-Davis
+    90th percentile of their heat load with respect to the nominal area over mass, by
+    forward mode through the solver, against central differences of the whole campaign."""
+    from jaxentry.dispersions import DensityProfile, Dispersions, Normal, smooth_quantile
+
+    disp = Dispersions(
+        {
+            "entry.speed": Normal(20.0),
+            "planet.atmosphere": DensityProfile(0.05, 60e3, np.linspace(0.0, 600e3, 11)),
+        }
+    )
+    draws = disp.draw(jax.random.key(3), np.arange(24))  # common random numbers
+    planet, vehicle, entry = problem
+
+    def p90(area_over_mass):
+        veh = eqx.tree_at(lambda v: v.area_over_mass, vehicle, area_over_mass)
+
+        def one(d):
+            pl, ve, en, _ = disp.apply((planet, veh, entry, None), d)
+            m = je.metrics(pl, ve, en, floor_altitude=FLOOR, adjoint=diffrax.ForwardMode())
+            return m.heat_load, m.ok
+
+        heat, ok = jax.vmap(one)(draws)
+        return smooth_quantile(heat, 0.9, ok)
+
+    # one compiled program gives the value and the slope (the differences use its values)
+    g = jax.jit(lambda x: jax.jvp(p90, (x,), (jnp.ones_like(x),)))
+    x0 = jnp.asarray(vehicle.area_over_mass)
+    _, slope = g(x0)
+    h = 1e-4 * float(x0)
+    fd = (float(g(x0 + h)[0]) - float(g(x0 - h)[0])) / (2 * h)
+    assert np.isfinite(float(slope)) and float(slope) != 0.0
+    np.testing.assert_allclose(float(slope), fd, rtol=1e-5)
