@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Sequence
 
 import equinox as eqx
 import jax
@@ -195,7 +196,12 @@ class DensityProfile(AbstractDistribution):
     cholesky: Float[Array, "n n"]
     relative: bool = eqx.field(static=True, default=False)
 
-    def __init__(self, std: float, correlation_length: float, altitudes: Float[ArrayLike, " n"]):
+    def __init__(
+        self,
+        std: float,
+        correlation_length: float,
+        altitudes: Sequence[float] | Float[ArrayLike, " n"],
+    ):
         self.std = _scalar("DensityProfile std", std, positive=True)
         self.correlation_length = _scalar(
             "DensityProfile correlation_length", correlation_length, positive=True
