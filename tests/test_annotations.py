@@ -31,8 +31,8 @@ SCRIPT = textwrap.dedent(
 
     planet, vehicle, entry, alts = paper.case(1)
     shape = jax.eval_shape  # traced with the real arguments, not compiled
-    shape(lambda: je.solve_exact(planet, vehicle, entry, altitudes=alts, times=jnp.array([1.0, 2.0]),
-                                 dense=3))
+    shape(lambda: je.solve_exact(planet, vehicle, entry, altitudes=alts,
+                                 times=jnp.array([1.0, 2.0]), dense=3))
     shape(lambda: je.solve_series(planet, vehicle, entry, altitudes=alts))
     shape(lambda: je.series_terms(planet, vehicle, entry, altitudes=alts, order=3))
     shape(lambda: je.metrics(planet, vehicle, entry, limits=je.Limits(floor_altitude=1e3)))
