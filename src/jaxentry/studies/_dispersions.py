@@ -123,7 +123,7 @@ class Dispersions(eqx.Module):
         ``draws`` (name -> perturbation, no batch axis)."""
         for name, dist in zip(self.names, self.distributions, strict=True):
             get = _getter(name, check=False)
-            _, _, index = _parse(name) if name != "planet.atmosphere" else (0, 0, None)
+            _, _, index = _parse(name)
             old = get(problem) if isinstance(dist, DensityProfile) else _getter(name)(problem)
             if index is None:
                 new = dist.apply(old, draws[name])

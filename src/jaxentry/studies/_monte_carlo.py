@@ -246,8 +246,9 @@ def monte_carlo(
         col = fn.names.index(until.output)
         while done < n and not converged:
             hi = min(n, done + until.batch)
-            parts.append(run(done, hi)[:2])
-            draws.append(disp.draw(key, np.arange(done, hi)))
+            v_round, ok_round, _, xb = run(done, hi)
+            parts.append((v_round, ok_round))
+            draws.append(xb)  # the round's draws, made once
             done = hi
             v = np.concatenate([p[0] for p in parts])
             ok_ = np.concatenate([p[1] for p in parts]) & np.all(np.isfinite(v), axis=1)
@@ -290,7 +291,7 @@ def _sample_table(disp: Dispersions, problem, draws) -> tuple[tuple[str, ...], n
             continue
         k = names.index(name)
         x0 = float(get_parameter(problem, name))
-        table[:, k] = x0 * (1.0 + table[:, k]) if dist.relative else x0 + table[:, k]
+        table[:, k] = dist.apply(x0, table[:, k])
     return names, table
 
 
