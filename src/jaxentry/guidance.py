@@ -1,4 +1,5 @@
-"""Public namespace ``jaxentry.guidance``: re-exports :mod:`jaxentry.models._guidance`.
+"""Public namespace ``jaxentry.guidance``: re-exports :mod:`jaxentry.models._guidance`
+and the predictor-corrector laws of :mod:`jaxentry.solvers._predictor_corrector`.
 
 The guided flight itself is :func:`jaxentry.fly_guided`; the reference and its tracking
 law are built by :func:`jaxentry.tracking_reference`.
@@ -12,6 +13,13 @@ from .models._guidance import (
     OpenLoop,
     ReferenceTracking,
 )
+from .solvers._predictor_corrector import (
+    AbstractPredictorCorrector,
+    ApoapsisTargeting,
+    DensityMemory,
+    Prediction,
+    RangeTargeting,
+)
 
 __all__ = [
     "Navigation",
@@ -20,4 +28,9 @@ __all__ = [
     "ReferenceTracking",
     "CrossrangeDeadband",
     "BankLimits",
+    "AbstractPredictorCorrector",
+    "ApoapsisTargeting",
+    "RangeTargeting",
+    "Prediction",
+    "DensityMemory",
 ]

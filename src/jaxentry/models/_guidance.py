@@ -25,7 +25,7 @@ import abc
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Float
+from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from ..core._validate import Rule, as_float
 from ._aero import FlightCondition
@@ -61,6 +61,8 @@ class Navigation(eqx.Module):
         heading: planet-relative heading, clockwise from north [rad].
         altitude_rate: ``speed * sin(flight_path_angle)`` [length/time].
         drag: the drag acceleration ``rho v^2 C_D (A/m) / 2`` [length/time^2].
+        lift: the lift acceleration ``rho v^2 C_L (A/m) / 2`` [length/time^2] (what
+            accelerometers sense, with the drag).
         energy: the specific energy in the rotating frame, ``v^2 / 2 - U - (omega r
             cos(lat))^2 / 2`` [length^2/time^2], with ``U`` the gravity potential (J2
             included) and ``v`` the planet-relative speed: only drag changes it
@@ -82,6 +84,7 @@ class Navigation(eqx.Module):
     heading: Float[Array, ""]
     altitude_rate: Float[Array, ""]
     drag: Float[Array, ""]
+    lift: Float[Array, ""]
     energy: Float[Array, ""]
     range_to_go: Float[Array, ""]
     crossrange: Float[Array, ""]
@@ -97,6 +100,23 @@ class AbstractGuidance(eqx.Module):
     @abc.abstractmethod
     def __call__(self, nav: Navigation) -> Float[Array, ""]:
         """The commanded bank magnitude [rad] at the navigated state ``nav``."""
+
+    def validity(self) -> list:
+        """The law's ``(Rule, value)`` pairs, checked by :func:`jaxentry.fly_guided`
+        (none by default)."""
+        return []
+
+    def initial_memory(self, nav: Navigation) -> PyTree:
+        """What the law remembers between cycles (a filter's state), before the first
+        cycle: a pytree of arrays of fixed shapes, or ``None`` (the default: the law is a
+        function of the navigated state alone)."""
+        return None
+
+    def command(self, nav: Navigation, memory: PyTree) -> tuple[Float[Array, ""], PyTree]:
+        """The bank magnitude [rad] at ``nav`` and the memory after this cycle; by
+        default ``(self(nav), memory)``. :func:`jaxentry.fly_guided` calls this once per
+        guidance cycle."""
+        return self(nav), memory
 
 
 class OpenLoop(AbstractGuidance):

@@ -27,12 +27,13 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jaxtyping import Array, ArrayLike, Bool, Float, Int
+from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
 from ..core._status import RUNNING, Status
 from ..core._validate import Rule, as_float
 from ..core._validity import check, holds
 from ..equations._dynamics import three_dof_vector_field
+from ..equations._formulas import keplerian_apsides
 from ..equations._problem import EntryProblem
 from ..models._guidance import (
     AbstractGuidance,
@@ -67,7 +68,8 @@ class GuidedFlight(eqx.Module):
             bank_rate: the actuator's rate over the cycle [rad/time].
         active: whether the cycle started before the end.
         status: a :class:`~jaxentry.Status` per flight: ``REACHED`` (the speed fell to
-            ``final_speed``), ``HIT_FLOOR``, ``SKIPPED_OUT``, ``TIME_LIMIT``,
+            ``final_speed``; for an aerocapture, the flight climbed out through the entry
+            altitude), ``HIT_FLOOR``, ``SKIPPED_OUT``, ``TIME_LIMIT``,
             ``NONFINITE``, ``INVALID_INPUT``. A ``REACHED`` flight has finite final values.
         final_time: the end time [time].
         final_altitude: [length]; final_speed: [length/time]; final_flight_path_angle,
@@ -76,8 +78,14 @@ class GuidedFlight(eqx.Module):
             [length]: positive short of it, negative past it.
         crossrange_error: the target's crossrange at the end [length], positive right.
         miss_distance: great-circle distance from the end point to the target [length].
-        heat_load: the Sutton-Graves heat load at the end [energy/area], as in ``Metrics``.
+        heat_load: the Sutton-Graves heat load at the end [energy/area], as in
+            ``Metrics``: NaN where the vehicle has no ``nose_radius``.
         reversals: the number of bank reversals.
+        exit_periapsis_altitude, exit_apoapsis_altitude: the apsides [length] of the
+            Keplerian (drag-free) orbit through the end state, with the planet's rotation
+            added to the velocity: for an aerocapture (``final_speed=None``) the exit
+            orbit, the input of :func:`jaxentry.capture_burns`. The apoapsis is ``+inf``
+            where that orbit is unbound (no capture).
     """
 
     time: Float[Array, "*batch cycles"]
@@ -108,10 +116,13 @@ class GuidedFlight(eqx.Module):
     miss_distance: Float[Array, "*batch"]
     heat_load: Float[Array, "*batch"]
     reversals: Int[Array, "*batch"]
+    exit_periapsis_altitude: Float[Array, "*batch"]
+    exit_apoapsis_altitude: Float[Array, "*batch"]
 
     @property
     def ok(self) -> Bool[Array, "*batch"]:
-        """Where the flight reached ``final_speed`` (``Status.REACHED``)."""
+        """Where the flight reached its end (``Status.REACHED``): ``final_speed``, or for
+        an aerocapture the exit."""
         return self.status == Status.REACHED
 
 
@@ -145,7 +156,7 @@ def navigation(problem: EntryProblem, y, t, target) -> Navigation:
     R = problem.length_scale
     rho = problem.rho(r)
     cond = problem.condition(v, rho, r, t, gamma)
-    _, cd = problem.vehicle.aero(cond)
+    cl, cd = problem.vehicle.aero(cond)
     speed = cond.speed
     d, _, cross = _target_geometry(lon, lat, psi, target[0], target[1])
     planet = problem.planet
@@ -163,6 +174,7 @@ def navigation(problem: EntryProblem, y, t, target) -> Navigation:
         heading=psi,
         altitude_rate=speed * jnp.sin(gamma),
         drag=0.5 * cond.density * speed**2 * cd * problem.vehicle.area_over_mass,
+        lift=0.5 * cond.density * speed**2 * cl * problem.vehicle.area_over_mass,
         energy=0.5 * speed**2 - potential - spin,
         range_to_go=R * d,
         crossrange=R * cross,
@@ -183,13 +195,15 @@ def _rk4(problem, t, y, h, bank):
     return y + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def _final_step(problem, t0, y0, y1, h, bank, v_final):
-    """The fraction ``s`` of the last RK4 step (from ``y0`` at ``t0`` to ``y1``) where the
-    speed is ``v_final``, and the state there, on the step's cubic Hermite interpolant
+def _final_step(problem, t0, y0, y1, h, bank, index, value):
+    """The fraction ``s`` of the last RK4 step (from ``y0`` at ``t0`` to ``y1``) where
+    component ``index`` of the state (1: the speed, falling; 0: the radius, climbing)
+    equals ``value``, and the state there, on the step's cubic Hermite interpolant
     (fourth order, like the step): Newton on ``s`` (values only), then one Newton step
     carrying the derivatives (the implicit-function theorem's)."""
     f0 = three_dof_vector_field(t0, y0, problem, bank) * h
     f1 = three_dof_vector_field(t0 + h, y1, problem, bank) * h
+    sense = -1.0 if index == 1 else 1.0  # the speed falls through its end, the radius climbs
 
     def state(s):
         s2, s3 = s * s, s * s * s
@@ -200,22 +214,23 @@ def _final_step(problem, t0, y0, y1, h, bank, v_final):
             + (s3 - s2) * f1
         )
 
-    def speed_slope(s):
+    def slope(s):
         s2 = s * s
         return (
-            (6 * s2 - 6 * s) * y0[1]
-            + (3 * s2 - 4 * s + 1) * f0[1]
-            + (-6 * s2 + 6 * s) * y1[1]
-            + (3 * s2 - 2 * s) * f1[1]
+            (6 * s2 - 6 * s) * y0[index]
+            + (3 * s2 - 4 * s + 1) * f0[index]
+            + (-6 * s2 + 6 * s) * y1[index]
+            + (3 * s2 - 2 * s) * f1[index]
         )
 
     def newton(s):
-        slope = speed_slope(s)
-        return s - (state(s)[1] - v_final) / jnp.where(slope < 0, slope, -1.0)
+        d = slope(s)
+        return s - (state(s)[index] - value) / jnp.where(sense * d > 0, d, sense)
 
     sg = jax.lax.stop_gradient
-    drop = jnp.where(y0[1] > y1[1], y0[1] - y1[1], 1.0)
-    s = jnp.clip((y0[1] - v_final) / drop, 0.0, 1.0)
+    change = sense * (y1[index] - y0[index])
+    change = jnp.where(change > 0, change, 1.0)
+    s = jnp.clip(sense * (value - y0[index]) / change, 0.0, 1.0)
     for _ in range(4):
         s = jnp.clip(newton(sg(s)), 0.0, 1.0)
     s = newton(sg(s))
@@ -223,16 +238,20 @@ def _final_step(problem, t0, y0, y1, h, bank, v_final):
 
 
 class _Cycle(eqx.Module):
-    """What a guidance cycle decided: the bank's sign, its ramp, and the record."""
+    """What a guidance cycle decided: the bank's sign, its ramp, the command, and the
+    law's memory after it."""
 
     sign: Float[Array, ""]
     ramp: _Ramp
     command: Float[Array, ""]
+    memory: PyTree
 
 
 def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cycles, floor):
     """The traced guided flight of one (sanitised) problem: one ``lax.scan`` over the RK4
-    steps, ``n`` per cycle; the guidance runs on each cycle's first step."""
+    steps, ``n`` per cycle; the guidance runs on each cycle's first step. ``v_final`` None:
+    an aerocapture, which ends climbing through the entry altitude."""
+    capture = v_final is None
     y0 = ThreeDOF(ConstantSchedule(0.0)).initial_state(problem)
     h = cycle / problem.time_scale / n
     t0 = jnp.zeros_like(y0[0])
@@ -240,29 +259,39 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
     r_floor = problem.r_of_altitude(floor)
     nan = jnp.full_like(t0, jnp.nan)
 
-    def decide(nav, sign, sigma, rate):
+    def decide(nav, sign, sigma, rate, memory):
         if lateral is not None:
             sign = lateral(nav, sign)
-        command = sign * guidance(nav)
+        magnitude, memory = guidance.command(nav, memory)
+        command = sign * magnitude
         sigma_k, rate_k = limits.step(sigma, rate, command, cycle)
-        return _Cycle(sign, _Ramp(sigma_k, rate_k, nav.time), command)
+        return _Cycle(sign, _Ramp(sigma_k, rate_k, nav.time), command, memory)
 
     nav0 = navigation(problem, y0, t0, target)
     sign0 = lateral.first_sign(nav0) if lateral is not None else jnp.asarray(1.0)
-    first = decide(nav0, sign0, jnp.zeros_like(t0), jnp.zeros_like(t0))
-    # the vehicle starts on its first command
-    first = decide(nav0, first.sign, first.command, jnp.zeros_like(t0))
+    memory0 = guidance.initial_memory(nav0)
+    first = decide(nav0, sign0, jnp.zeros_like(t0), jnp.zeros_like(t0), memory0)
+    # the vehicle starts on its first command (the law's memory as before it)
+    first = decide(nav0, first.sign, first.command, jnp.zeros_like(t0), memory0)
 
     def body(carry, j):
         t, y, plan, done, status, last, reversals = carry
         nav = navigation(problem, y, t, target)
         ramp = plan.ramp
         end_sigma = ramp.sigma0 + ramp.rate * cycle
-        new = decide(nav, plan.sign, end_sigma, ramp.rate)
         starts = (j % n == 0) & (j > 0)
-        plan = jax.tree.map(lambda a, b: jnp.where(starts, a, b), new, plan)
+        # the guidance runs once per cycle: ``starts`` is the same for every flight of a
+        # batch, so under ``vmap`` this stays a branch (a costly law, such as a
+        # predictor-corrector, is not evaluated on the cycle's other steps)
+        new = jax.lax.cond(
+            starts,
+            lambda: decide(nav, plan.sign, end_sigma, ramp.rate, plan.memory),
+            lambda: plan,
+        )
+        plan = new
         y_next = _rk4(problem, t, y, h, plan.ramp)
-        reached = y_next[1] <= v_final
+        exits = (y_next[0] > r_skip) & (y_next[2] > 0)
+        reached = exits if capture else y_next[1] <= v_final
         end_status = jnp.where(
             ~jnp.all(jnp.isfinite(y_next)),
             Status.NONFINITE,
@@ -272,7 +301,7 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
                 jnp.where(
                     y_next[0] < r_floor,
                     Status.HIT_FLOOR,
-                    jnp.where((y_next[0] > r_skip) & (y_next[2] > 0), Status.SKIPPED_OUT, RUNNING),
+                    jnp.where(exits, Status.SKIPPED_OUT, RUNNING),
                 ),
             ),
         )
@@ -325,12 +354,23 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
     t_safe = jnp.where(reached, t_last, t)
     y_safe = jnp.where(reached, y_last, y)
     y_next = jnp.where(reached, y_next, y)
-    v_safe = jnp.where(reached, v_final, y[1])
-    tau, y_end = _final_step(problem, t_safe, y_safe, y_next, h, ramp_last, v_safe)
+    index = 0 if capture else 1
+    end_value = jnp.where(reached, r_skip if capture else v_final, y[index])
+    tau, y_end = _final_step(problem, t_safe, y_safe, y_next, h, ramp_last, index, end_value)
     y_end = jnp.where(reached, y_end, y)
     t_end = jnp.where(reached, t_safe + tau, t)
     status = jnp.where(reached & ~jnp.all(jnp.isfinite(y_end)), Status.NONFINITE, status)
     return record, status.astype(jnp.int32), y_end, t_end, reversals
+
+
+def _heat_load(problem, w):
+    """The Sutton-Graves heat load [energy/area] from the dimensionless integral ``w`` of
+    ``sqrt(rho) v^3``; NaN without a nose radius (as in ``Metrics``)."""
+    vehicle = problem.vehicle
+    if vehicle.nose_radius is None:
+        return jnp.full_like(w, jnp.nan)
+    k = problem.planet.sutton_graves / jnp.sqrt(vehicle.nose_radius)
+    return k * w * _heat_scale(problem)
 
 
 def _assemble(problem, target, record, status, y_end, t_end, reversals) -> GuidedFlight:
@@ -353,6 +393,11 @@ def _assemble(problem, target, record, status, y_end, t_end, reversals) -> Guide
     )
     R = problem.length_scale
     d, along, cross = _target_geometry(y_end[3], y_end[4], y_end[5], target[0], target[1])
+    # the Keplerian orbit through the end state: inertial, the planet's motion added
+    v_orbit, g_orbit = ThreeDOF(ConstantSchedule(0.0)).inertial_speed_angle(problem, y_end)
+    periapsis, apoapsis, _ = keplerian_apsides(
+        problem.planet, y_end[0] * R, v_orbit * problem.speed_scale, g_orbit
+    )
     return GuidedFlight(
         **dict(zip(names, record, strict=True)),
         status=status,
@@ -366,8 +411,10 @@ def _assemble(problem, target, record, status, y_end, t_end, reversals) -> Guide
         range_error=R * along,
         crossrange_error=R * cross,
         miss_distance=R * d,
-        heat_load=y_end[6] * _heat_scale(problem),
+        heat_load=_heat_load(problem, y_end[6]),
         reversals=reversals,
+        exit_periapsis_altitude=periapsis,
+        exit_apoapsis_altitude=apoapsis,
     )
 
 
@@ -377,8 +424,10 @@ _MAX_TIME = Rule("max_time", 0.0, np.inf, True, unit="time")
 _TARGET = Rule("target", unit="rad")
 
 
-def _items(problem, lateral, limits, final_speed, target):
-    items = problem_items(problem) + [(_FINAL_SPEED, final_speed)]
+def _items(problem, guidance, lateral, limits, final_speed, target):
+    items = problem_items(problem) + guidance.validity()
+    if final_speed is not None:
+        items += [(_FINAL_SPEED, final_speed)]
     items += [(_TARGET, target[0]), (_TARGET, target[1])]
     if lateral is not None:
         items += lateral.validity()
@@ -391,8 +440,8 @@ def fly_guided(
     entry: EntryState3D,
     guidance: AbstractGuidance,
     *,
-    target: tuple[ArrayLike, ArrayLike],
-    final_speed: ArrayLike,
+    target: tuple[ArrayLike, ArrayLike] | None = None,
+    final_speed: ArrayLike | None,
     lateral: CrossrangeDeadband | None = None,
     bank_limits: BankLimits | None = None,
     cycle: float = 1.0,
@@ -408,9 +457,13 @@ def fly_guided(
         entry: the 3-DOF entry state (:class:`~jaxentry.EntryState3D`).
         guidance: the longitudinal law (:mod:`jaxentry.guidance`): ``OpenLoop`` or
             ``ReferenceTracking``; it commands the bank magnitude [rad].
-        target: ``(longitude, latitude)`` [rad] of the target point on the surface.
+        target: ``(longitude, latitude)`` [rad] of the target point on the surface
+            (``None``: the entry point, for an aerocapture, where no point is targeted).
         final_speed: the flight ends where the planet-relative speed falls to this
-            [length/time], > 0 (e.g. a parachute deploy speed).
+            [length/time], > 0 and below the entry speed (e.g. a parachute deploy
+            speed). ``None``: an **aerocapture**, which ends where the vehicle climbs out
+            through the entry altitude (status ``REACHED``; the exit orbit is in
+            ``exit_apoapsis_altitude`` and ``exit_periapsis_altitude``).
         lateral: the bank-reversal logic (``CrossrangeDeadband``); ``None`` keeps the
             bank's sign at +1 (no reversals).
         bank_limits: the actuator (``BankLimits``); ``None`` holds each command for the
@@ -450,10 +503,12 @@ def fly_guided(
         if not isinstance(value, int | float):
             raise ValueError(f"{rule.name} must be a Python number (it is static); got {value!r}")
     n_cycles = int(math.ceil(max_time / cycle))
+    if target is None:
+        target = (entry.longitude, entry.latitude)
     target = (as_float(target[0]), as_float(target[1]))
-    final_speed = as_float(final_speed)
+    final_speed = None if final_speed is None else as_float(final_speed)
     problem = EntryProblem(planet, vehicle, entry)
-    items = _items(problem, lateral, limits, final_speed, target)
+    items = _items(problem, guidance, lateral, limits, final_speed, target)
     check(items)
     if jnp.ndim(entry.altitude) != 0:
         raise ValueError(
@@ -476,10 +531,14 @@ def fly_guided(
 
 @eqx.filter_jit
 def _fly(problem, guidance, lateral, limits, target, final_speed, cycle, n, n_cycles, floor):
-    items = _items(problem, lateral, limits, final_speed, target)
-    ok = holds(items) & (final_speed < problem.entry.speed) & (problem.entry.altitude > floor)
+    items = _items(problem, guidance, lateral, limits, final_speed, target)
+    ok = holds(items) & (problem.entry.altitude > floor)
+    if final_speed is not None:
+        ok = ok & (final_speed < problem.entry.speed)
     safe_problem = ThreeDOF(ConstantSchedule(0.0)).sanitise(problem, ok)
-    v_final = jnp.where(ok, problem.v_of_speed(final_speed), 0.5)
+    v_final = None
+    if final_speed is not None:
+        v_final = jnp.where(ok, problem.v_of_speed(final_speed), 0.5)
     target = tuple(jnp.where(ok, x, 0.0) for x in target)
     record, status, y_end, t_end, reversals = _flight(
         safe_problem, guidance, lateral, limits, target, v_final, cycle, n, n_cycles, floor
