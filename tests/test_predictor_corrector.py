@@ -17,6 +17,7 @@ from __future__ import annotations
 import dataclasses
 
 import aerocapture_case as case
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -82,7 +83,13 @@ def test_the_prediction_is_the_flight_it_predicts():
     for i, bank in enumerate(np.asarray(banks)):
         flight = je.fly_guided(case.MARS, case.VEHICLE, case.ENTRY, OpenLoop(bank),
                                **case.SETTINGS)  # fmt: skip
-        want = float(flight.exit_apoapsis_altitude) - case.TARGET_APOAPSIS
+        # the law's miss from the flight's exit orbit: its energy error in apoapsis-
+        # equivalent length, (E - E*) (r_p + r_a*)^2 / mu with E = -mu / (r_a + r_p)
+        mu, radius = float(case.MARS.mu), float(case.MARS.radius)
+        rp = radius + float(flight.exit_periapsis_altitude)
+        ra = radius + float(flight.exit_apoapsis_altitude)
+        span = rp + radius + case.TARGET_APOAPSIS
+        want = (-mu / (ra + rp) + mu / span) * span**2 / mu
         got = float(predicted.miss[i])
         assert bool(predicted.ended[i])
         # the prediction stops on the step past the exit, the flight on the exit:
@@ -148,3 +155,40 @@ def test_command_derivative_against_central_differences():
         assert abs(float(reverse[i]) - float(forward[i])) < 1e-9 * abs(central)
     # a higher target asks for more lift up: a smaller bank
     assert float(forward[0]) < 0
+
+
+@pytest.mark.slow
+def test_range_targeting_reaches_the_target_under_dispersions():
+    # test_guidance.py's Earth capsule: the target is where the nominal 60 deg program
+    # ends; dispersed flights, guided by the range predictor-corrector (the nominal model
+    # onboard) and open loop on the program
+    earth = je.planets.EARTH
+    capsule = je.Vehicle(area_over_mass=1 / (300 * 1.45), aero=je.aero.Constant(0.35 * 1.45, 1.45))
+    entry = je.EntryState3D.from_degrees(120e3, 7500.0, -1.5, 0.0, 0.0, 60.0)
+    settings = dict(final_speed=600.0, cycle=2.0, substeps=2, max_time=700.0,
+                    lateral=je.guidance.CrossrangeDeadband(2e3, 5.0, initial_sign=1))  # fmt: skip
+    program = OpenLoop(np.deg2rad(60.0))
+    nominal = je.fly_guided(earth, capsule, entry, program, target=(0.0, 0.0), **settings)
+    target = (nominal.final_longitude, nominal.final_latitude)
+    law = RangeTargeting(earth, capsule, 600.0, cutoff_speed=1500.0, step=4.0)
+    scales = jnp.array([1.0, 1.15, 0.85, 1.0])  # the density
+    lifts = jnp.array([1.0, 1.0, 1.0, 0.92])  # C_L
+
+    @jax.jit
+    def fly(guidance):
+        def one(rho, cl):
+            planet = eqx.tree_at(lambda p: p.atmosphere.rho0, earth, earth.atmosphere.rho0 * rho)
+            vehicle = eqx.tree_at(lambda v: v.aero.lift, capsule, capsule.aero.lift * cl)
+            return je.fly_guided(planet, vehicle, entry, guidance, target=target, **settings)
+
+        return jax.vmap(one)(scales, lifts)
+
+    guided, opened = fly(law), fly(program)
+    assert np.all(np.asarray(guided.status) == je.Status.REACHED)
+    miss, miss_ol = np.asarray(guided.miss_distance), np.asarray(opened.miss_distance)
+    assert miss[0] < 5e3  # undispersed: within the deadband's reach of the target
+    # density 15 % off: the miss falls twentyfold (measured 2.6 and 3.7 km against 54 and
+    # 70 km); C_L 8 % low: fourfold (21 against 84 km), the final phase below the cutoff
+    # flying the fixed final bank on the lower L/D
+    assert np.all(miss[1:3] < miss_ol[1:3] / 10), (miss, miss_ol)
+    assert miss[3] < miss_ol[3] / 3, (miss, miss_ol)
