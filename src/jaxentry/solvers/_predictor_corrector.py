@@ -413,6 +413,20 @@ def _bank_bounds(min_bank, max_bank):
     return lo, hi
 
 
+def _settings(step, horizon, iterations, min_bank, max_bank, estimate, profile_nodes) -> dict:
+    """The checked settings every predictor-corrector shares, by field name."""
+    lo, hi = _bank_bounds(min_bank, max_bank)
+    return {
+        "step": _static_float("step", step),
+        "horizon": _static_float("horizon", horizon),
+        "iterations": _static_iterations(iterations),
+        "min_bank": lo,
+        "max_bank": hi,
+        "estimate": bool(estimate),
+        "profile_nodes": _static_nodes(profile_nodes),
+    }
+
+
 class ApoapsisTargeting(AbstractPredictorCorrector):
     """Aerocapture guidance: command the bank magnitude whose constant-bank prediction
     exits the atmosphere on an orbit of the target apoapsis.
@@ -469,12 +483,9 @@ class ApoapsisTargeting(AbstractPredictorCorrector):
         self.vehicle = vehicle
         self.target_apoapsis_altitude = as_float(target_apoapsis_altitude)
         self.exit_altitude = as_float(exit_altitude)
-        self.step = _static_float("step", step)
-        self.horizon = _static_float("horizon", horizon)
-        self.iterations = _static_iterations(iterations)
-        self.min_bank, self.max_bank = _bank_bounds(min_bank, max_bank)
-        self.estimate = bool(estimate)
-        self.profile_nodes = _static_nodes(profile_nodes)
+        settings = _settings(step, horizon, iterations, min_bank, max_bank, estimate, profile_nodes)
+        for name, value in settings.items():
+            setattr(self, name, value)
         for rule, value in self._rules():
             rule.check(value)
 
@@ -562,12 +573,9 @@ class RangeTargeting(AbstractPredictorCorrector):
         self.final_speed = as_float(final_speed)
         self.cutoff_speed = as_float(cutoff_speed)
         self.final_bank = as_float(final_bank)
-        self.step = _static_float("step", step)
-        self.horizon = _static_float("horizon", horizon)
-        self.iterations = _static_iterations(iterations)
-        self.min_bank, self.max_bank = _bank_bounds(min_bank, max_bank)
-        self.estimate = bool(estimate)
-        self.profile_nodes = _static_nodes(profile_nodes)
+        settings = _settings(step, horizon, iterations, min_bank, max_bank, estimate, profile_nodes)
+        for name, value in settings.items():
+            setattr(self, name, value)
         for rule, value in self._rules():
             rule.check(value)
 
