@@ -267,3 +267,30 @@ def test_three_dof_outputs_are_labelled_in_degrees_and_km():
     assert quantity("final_heading", u)[0] == "final heading [deg]"
     label, scale = quantity("crossrange", u)
     assert label == "crossrange [km]" and scale == pytest.approx(1e-3)
+
+
+def test_footprint_places_the_end_points_about_the_target(tmp_path):
+    rng = np.random.default_rng(3)
+    v = np.column_stack([rng.normal(2e3, 4e3, 50), rng.normal(-1e3, 1e3, 50)])
+    ok = np.ones(50, bool)
+    ok[:3] = False
+    v[~ok] = np.nan
+    good = v[ok]
+    mc = je.MonteCarloResult(
+        samples=np.zeros((50, 1)), values=v, ok=ok, mean=good.mean(0), std=good.std(0),
+        covariance=np.cov(good.T), percentiles={}, output_names=("range_error",
+        "crossrange_error"), parameter_names=("x",),
+    )  # fmt: skip
+    fig = jp.footprint(mc, planet=EARTH)
+    _png(fig, tmp_path, "footprint")
+    ax = fig.axes[0]
+    # crossrange across, range error up, in km
+    np.testing.assert_allclose(ax.collections[0].get_offsets(), good[:, ::-1] / 1e3)
+    assert ax.get_xlabel() == "crossrange error [km]"
+    assert "range error" in ax.get_ylabel() and "[km]" in ax.get_ylabel()
+    p99 = np.percentile(np.hypot(*good.T), 99) / 1e3
+    assert "47 flights (3 did not reach the end)" in ax.get_title()
+    assert f"p99 {p99:.3g} km" in ax.get_title()
+    assert "target" in _legend(ax)
+    with pytest.raises(ValueError, match="downrange: 'downrange' is not one of the outputs"):
+        jp.footprint(mc, downrange="downrange")

@@ -13,10 +13,12 @@ ft-slug-s presets (:func:`units_of`). matplotlib is imported when a figure is dr
 * :func:`series_convergence`: the series' error against the exact solve, by order;
 * :func:`monte_carlo_hist`, :func:`monte_carlo_scatter`: :func:`jaxentry.monte_carlo`
   outputs, with :func:`jaxentry.linear_covariance`; :func:`monte_carlo_convergence`: the
-  statistic of a campaign run by rounds (``until=``) and its interval.
+  statistic of a campaign run by rounds (``until=``) and its interval;
+* :func:`footprint`: where a guided campaign's flights ended about the target.
 """
 
 from ._corridor import corridor_plot
+from ._footprint import footprint
 from ._histories import histories, history_values
 from ._monte_carlo import monte_carlo_convergence, monte_carlo_hist, monte_carlo_scatter
 from ._series import series_convergence, series_errors
@@ -34,6 +36,7 @@ __all__ = [
     "monte_carlo_hist",
     "monte_carlo_scatter",
     "monte_carlo_convergence",
+    "footprint",
     "Units",
     "SI",
     "FT_SLUG_S",

@@ -200,6 +200,15 @@ def quantity(name: str, units: Units) -> tuple[str, float]:
         "final_longitude": ("final longitude", deg),
         "final_latitude": ("final latitude", deg),
         "final_heading": ("final heading", deg),
+        # a guided flight's end (GuidedFlight) and an aerocapture's burns
+        "range_error": ("range error (short of the target > 0)", units.downrange),
+        "crossrange_error": ("crossrange error (target to the right > 0)", units.downrange),
+        "miss_distance": ("miss distance", units.downrange),
+        "final_time": ("time of flight", t),
+        "reversals": ("bank reversals", ("count", 1.0)),
+        "delta_v": ("capture delta-v", units.speed_error),
+        "periapsis_raise": ("periapsis-raise burn", units.speed_error),
+        "apoapsis_correction": ("apoapsis-correction burn", units.speed_error),
     }
     if name in table:
         text, (word, scale) = table[name]

@@ -30,7 +30,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int, PyTree
 
 from ..core._status import RUNNING, Status
-from ..core._validate import Rule, as_float
+from ..core._validate import Rule, as_float, concrete_array
 from ..core._validity import check, holds
 from ..equations._dynamics import three_dof_vector_field
 from ..equations._formulas import keplerian_apsides
@@ -482,6 +482,21 @@ def fly_guided(
     Batch it with ``jax.vmap`` over any inputs (dispersed planets, vehicles, entry
     states, or gains); differentiate its final values with ``jax.grad``/``jax.jacfwd``.
     """
+    return _fly(
+        *guided_arguments(
+            planet, vehicle, entry, guidance, target=target, final_speed=final_speed,
+            lateral=lateral, bank_limits=bank_limits, cycle=cycle, substeps=substeps,
+            max_time=max_time, floor_altitude=floor_altitude,
+        )
+    )  # fmt: skip
+
+
+def guided_arguments(
+    planet, vehicle, entry, guidance, *, target, final_speed, lateral, bank_limits, cycle,
+    substeps, max_time, floor_altitude,
+) -> tuple:  # fmt: skip
+    """:func:`fly_guided`'s arguments checked (``ValueError`` naming the argument, before
+    compiling; tracers pass) and resolved: the arguments of the compiled flight."""
     if not isinstance(entry, EntryState3D):
         raise ValueError(
             f"entry must be an EntryState3D (guided flight is 3-DOF); got {type(entry).__name__}"
@@ -510,12 +525,18 @@ def fly_guided(
     problem = EntryProblem(planet, vehicle, entry)
     items = _items(problem, guidance, lateral, limits, final_speed, target)
     check(items)
+    v_end, v_entry = concrete_array(final_speed), concrete_array(entry.speed)
+    if v_end is not None and v_entry is not None and np.any(v_end >= v_entry):
+        raise ValueError(
+            f"final_speed must be below the entry speed ({float(np.max(v_entry)):g} "
+            f"length/time); got {float(np.max(v_end)):g}"
+        )
     if jnp.ndim(entry.altitude) != 0:
         raise ValueError(
             "fly_guided flies one entry; batch it with jax.vmap (the inputs have shape "
             f"{jnp.shape(entry.altitude)})"
         )
-    return _fly(
+    return (
         problem,
         guidance,
         lateral,

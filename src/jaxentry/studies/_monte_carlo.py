@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import os
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import equinox as eqx
 import jax
@@ -22,6 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import ArrayLike, Float, PRNGKeyArray
 
+from ..models._guidance import AbstractGuidance
 from ..models._planet import Planet
 from ..models._programs import AbstractSchedule
 from ..models._state import EntryState
@@ -32,6 +34,7 @@ from ..solvers._options import SolverOptions, resolve_options
 from ._bootstrap import Convergence, bootstrap_interval
 from ._dispersions import Dispersions
 from ._distributions import AbstractDistribution, DensityProfile
+from ._guided_outputs import guided_outputs
 from ._sensitivity import (
     _covariance,
     _make_outputs,
@@ -134,6 +137,9 @@ def monte_carlo(
     batch_size: int = 64,
     devices: Sequence[jax.Device] | None = None,
     first_pass_steps: int | None = DEFAULT_FIRST_PASS_STEPS,
+    guidance: AbstractGuidance | None = None,
+    flight: Mapping[str, Any] | None = None,
+    capture_orbit: tuple[ArrayLike, ArrayLike] | None = None,
     out: str | os.PathLike | None = None,
     resume: bool = False,
     chunk_size: int | None = None,
@@ -172,6 +178,22 @@ def monte_carlo(
     result's ``convergence`` lists the rounds; the samples are the first ones of the
     campaign that ``n`` alone would run.
 
+    ``guidance``: a **guided campaign**. Every sample is flown closed loop by
+    :func:`jaxentry.fly_guided` with this law (:mod:`jaxentry.guidance`) and the keywords
+    in ``flight`` (``final_speed``, required, ``None`` for an aerocapture; ``target``,
+    ``lateral``, ``bank_limits``, ``cycle``, ``substeps``, ``max_time``,
+    ``floor_altitude``). ``entry`` is then an :class:`~jaxentry.EntryState3D` and the
+    outputs are the flight's end values (``range_error``, ``crossrange_error``,
+    ``miss_distance``, ``heat_load``, ``final_*``, ``reversals``,
+    ``exit_apoapsis_altitude``, ``exit_periapsis_altitude``, ``final_time``) and, for an
+    aerocapture with ``capture_orbit=(periapsis altitude, apoapsis altitude)``, the burns
+    to that orbit (``delta_v``, ``periapsis_raise``, ``apoapsis_correction``,
+    :func:`jaxentry.capture_burns`). A sample is ``ok`` where its flight reached its end
+    (and, with burns, was captured). The law's onboard model is not dispersed: the
+    dispersions act on the flown ``(planet, vehicle, entry)``. ``bank``, ``limits``,
+    ``options`` and option keywords do not apply (the flight is fixed-step, per guidance
+    cycle); ``first_pass_steps`` is ignored.
+
     ``out``, ``resume``, ``chunk_size`` as for :func:`jaxentry.sweep` (not with
     ``until``): the samples' outputs are streamed to the directory ``out`` chunk by chunk,
     and a rerun with ``resume=True`` (same arguments, same key) computes only the chunks
@@ -185,10 +207,24 @@ def monte_carlo(
 
     if not isinstance(n, int) or n < 2:
         raise ValueError(f"n must be an int >= 2; got {n!r}")
-    problem = _problem(planet, vehicle, entry, bank, tuple(outputs))
-    lim = resolve_limits(limits, dict(floor_altitude=floor_altitude), "monte_carlo")
-    opts = resolve_options(options, option_kwargs, "monte_carlo")
-    fn = _make_outputs(outputs, lim, opts, False)
+    if guidance is None:
+        if flight is not None or capture_orbit is not None:
+            raise ValueError("flight= and capture_orbit= belong to a guided campaign (guidance=)")
+        problem = _problem(planet, vehicle, entry, bank, tuple(outputs))
+        lim = resolve_limits(limits, dict(floor_altitude=floor_altitude), "monte_carlo")
+        opts = resolve_options(options, option_kwargs, "monte_carlo")
+        fn = _make_outputs(outputs, lim, opts, False)
+    else:
+        given = dict(bank=bank, limits=limits, options=options, floor_altitude=floor_altitude)
+        given = [k for k, v in given.items() if v is not None] + sorted(option_kwargs)
+        if given:
+            raise ValueError(
+                f"{given} do not apply to a guided campaign (guidance=): the guidance "
+                "commands the bank and the flight is fly_guided's (give its keywords, "
+                "floor_altitude among them, in flight=)"
+            )
+        fn = guided_outputs(outputs, guidance, flight, capture_orbit, (planet, vehicle, entry))
+        problem = (planet, vehicle, entry, None)
     if dispersions is None:
         if until is not None:
             raise ValueError(
@@ -224,6 +260,8 @@ def monte_carlo(
         if until.output not in fn.names:
             raise ValueError(f"until.output must be one of {fn.names}; got {until.output!r}")
     stream = {} if out is None else dict(out=out, resume=resume, chunk_size=chunk_size)
+    if guidance is not None:
+        first_pass_steps = None  # a guided flight's cycles are fixed: no step budget
 
     def run(lo: int, hi: int):
         xb = batched if batched is not None else disp.draw(key, np.arange(lo, hi))
