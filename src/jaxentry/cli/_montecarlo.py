@@ -13,9 +13,8 @@ import jax
 import numpy as np
 
 from ..models._aero import Constant
-from ..models._state import EntryState
 from ..models._vehicle import Vehicle
-from ..plot import monte_carlo_convergence, monte_carlo_hist
+from ..plot import footprint, monte_carlo_convergence, monte_carlo_hist
 from ..solvers._metrics import MetricsOptions
 from ..studies._bootstrap import Convergence
 from ..studies._distributions import DensityProfile, Normal, TruncatedNormal, Uniform
@@ -23,6 +22,8 @@ from ..studies._monte_carlo import monte_carlo
 from . import _checks as check
 from ._cluster import add_stream_flags, check_stream_flags, join_cluster
 from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._guided import add_guided_flags, guided_setup
+from ._model import add_model_flags, model_setup
 from ._output import render
 
 
@@ -71,8 +72,12 @@ def register(sub) -> None:
                         "campaign; not with --disperse or --out)")  # fmt: skip
     p.add_argument("--round-size", type=int, default=256,
                    help="samples per round with --until, >= 2")  # fmt: skip
-    p.add_argument("--outputs", nargs="+", default=["peak_load_factor", "peak_heat_rate"],
-                   help="metrics of every sample")  # fmt: skip
+    p.add_argument("--outputs", nargs="+", default=None,
+                   help="metrics of every sample (default: peak_load_factor "
+                   "peak_heat_rate; guided: the flight's end values, e.g. range_error "
+                   "crossrange_error miss_distance heat_load, or for an aerocapture "
+                   "exit_apoapsis_altitude exit_periapsis_altitude heat_load "
+                   "delta_v)")  # fmt: skip
     p.add_argument("--samples", type=int, default=1000, help="number of samples, >= 2")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same draws)")
     p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
@@ -83,6 +88,8 @@ def register(sub) -> None:
     p.add_argument("--convergence-figure", default=None,
                    help="PNG path: the --until statistic and its interval against the "
                         "number of samples")  # fmt: skip
+    add_model_flags(p)
+    add_guided_flags(p)
     add_stream_flags(p)
     p.set_defaults(func=run, parser=p)
 
@@ -150,8 +157,6 @@ def _until(args, declared) -> Convergence | None:
     if args.out is not None:
         raise ValueError("--until runs in memory by rounds; it does not take --out")
     output, statistic, half = args.until
-    if output not in args.outputs:
-        raise ValueError(f"--until OUTPUT must be one of --outputs {args.outputs}; got {output!r}")
     half = check.positive("--until HALF_WIDTH", float(half))
     batch = check.count("--round-size", args.round_size, lo=2)
     try:
@@ -185,22 +190,42 @@ def run(args) -> int:
         raise ValueError("--convergence-figure needs --until")
     if args.figure or args.convergence_figure:
         pyplot("--figure" if args.figure else "--convergence-figure")
-    writer = join_cluster(args)
+    model = model_setup(args, pl)
+    pl = model.planet
     cd = args.drag_coefficient
     veh = Vehicle.from_ballistic_coefficient(
         args.ballistic_coefficient, Constant(args.lift_to_drag * cd, cd),
         nose_radius=args.nose_radius,
     )  # fmt: skip
-    entry = EntryState.from_degrees(args.altitude, args.speed, args.angle)
+    entry = model.entry(args.altitude, args.speed, args.angle)
+    if args.footprint:
+        pyplot("--footprint")
+        if args.outputs is not None and not {"range_error", "crossrange_error"} <= set(
+            args.outputs
+        ):
+            raise ValueError("--footprint needs range_error and crossrange_error in --outputs")
+    guided = guided_setup(args, pl, veh, entry, model.bank)
+    if guided is not None:
+        run_with = dict(guidance=guided.guidance, flight=guided.flight,
+                        capture_orbit=guided.capture_orbit)  # fmt: skip
+        default_outputs = guided.outputs
+    else:
+        run_with = dict(bank=model.bank, options=MetricsOptions(rtol=args.rtol,
+                        atol=args.rtol * 1e-2))  # fmt: skip
+        default_outputs = ("peak_load_factor", "peak_heat_rate")
+    outputs = list(default_outputs if args.outputs is None else args.outputs)
+    if until is not None and until.output not in outputs:
+        raise ValueError(f"--until OUTPUT must be one of --outputs {outputs}; got "
+                         f"{until.output!r}")  # fmt: skip
+    writer = join_cluster(args)
     stream = {}
     if args.out is not None:
         stream = dict(out=args.out, resume=args.resume, chunk_size=args.chunk_size)
     try:
         mc = monte_carlo(pl, veh, entry, jax.random.key(args.seed), parameters=names,
-                         outputs=args.outputs, n=n, std=stds, dispersions=declared,
+                         outputs=outputs, n=n, std=stds, dispersions=declared,
                          until=until, batch_size=args.batch_size,
-                         options=MetricsOptions(rtol=args.rtol, atol=args.rtol * 1e-2),
-                         progress=progress_on(args), **stream)  # fmt: skip
+                         progress=progress_on(args), **run_with, **stream)  # fmt: skip
     except ValueError as exc:  # name the flags: parameters / outputs are --disperse / --outputs
         flag = "--disperse " if declared is None else "--dispersion "
         raise ValueError(str(exc).replace("parameter ", flag).replace(
@@ -209,6 +234,8 @@ def run(args) -> int:
         return 0
     _write(mc, args.output)
     n_run = mc.values.shape[0]
+    if guided is not None:
+        print(guided.describe)
     print(render(mc.rows(), title=f"Monte Carlo: {n_run} samples, {int(mc.ok.sum())} ended "
                                   "normally"))  # fmt: skip
     if until is not None:
@@ -223,6 +250,12 @@ def run(args) -> int:
         fig.savefig(args.figure, dpi=120)
         plt.close(fig)
         print(f"wrote {args.figure}")
+    if args.footprint:
+        plt = pyplot("--footprint")
+        fig = footprint(mc, planet=pl)
+        fig.savefig(args.footprint, dpi=120)
+        plt.close(fig)
+        print(f"wrote {args.footprint}")
     if args.convergence_figure:
         plt = pyplot("--convergence-figure")
         fig = monte_carlo_convergence(mc, statistic=until.statistic, output=until.output)

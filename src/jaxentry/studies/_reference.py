@@ -77,11 +77,14 @@ class TrackingReference(eqx.Module):
         """:func:`~jaxentry.fly_guided` with this reference's target and settings, the
         tracking law by default (``guidance=ref.open_loop`` flies the program open loop).
         Batch it with ``jax.vmap``."""
-        return fly_guided(
-            planet,
-            vehicle,
-            entry,
-            self.guidance if guidance is None else guidance,
+        guidance = self.guidance if guidance is None else guidance
+        return fly_guided(planet, vehicle, entry, guidance, **self.flight_keywords())
+
+    def flight_keywords(self) -> dict:
+        """This reference's keywords of :func:`~jaxentry.fly_guided` (target, final speed
+        [length/time], lateral logic, bank limits, cycle, substeps, max_time [time]): the
+        ``flight=`` of a guided :func:`~jaxentry.monte_carlo` campaign."""
+        return dict(
             target=self.target,
             final_speed=self.final_speed,
             lateral=self.lateral,
