@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 
+import jax
 import numpy as np
 import pytest
 
@@ -97,3 +98,24 @@ def test_guided_flags_are_refused_by_name(argv, words, tmp_path, capsys):
     assert main(["montecarlo", *argv, "--output", str(out)]) == 2
     assert words in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_unguided_3dof_campaign_is_the_library_campaign(tmp_path):
+    """``--model 3dof`` without ``--guidance``: the bank held at ``--bank``, as
+    ``monte_carlo(..., bank=)``."""
+    out = tmp_path / "mc.csv"
+    argv = ["--model", "3dof", "--heading", "45", "--latitude", "10", "--bank", "30",
+            "--lift-to-drag", "0.3", "--angle", "-5", "--samples", "6", "--batch-size", "6",
+            "--dispersion", "entry.speed", "normal", "30"]  # fmt: skip
+    assert main(["montecarlo", *argv, "--output", str(out)]) == 0
+    vehicle = je.Vehicle.from_ballistic_coefficient(100.0, je.aero.Constant(0.3, 1.0),
+                                                    nose_radius=0.5)  # fmt: skip
+    entry = je.EntryState3D.from_degrees(120e3, 7500.0, -5.0, 0.0, 10.0, 45.0)
+    mc = je.monte_carlo(
+        je.planets.EARTH, vehicle, entry, jax.random.key(0), bank=np.deg2rad(30.0),
+        dispersions={"entry.speed": je.dispersions.Normal(30.0)}, n=6, batch_size=6,
+        outputs=("peak_load_factor", "peak_heat_rate"), rtol=1e-8, atol=1e-10,
+    )  # fmt: skip
+    np.testing.assert_allclose(_column(out, "peak_load_factor"), mc.values[:, 0], rtol=1e-9)
+    np.testing.assert_allclose(_column(out, "entry.speed"), mc.samples[:, 0], rtol=1e-12)
