@@ -113,6 +113,7 @@ nav:
       - Lift-program fit: notebooks/03_lift_program_fit.ipynb
       - Sensitivity: notebooks/04_sensitivity.ipynb
       - 3-DOF Mars entry: notebooks/05_three_dof.ipynb
+      - Guided Monte Carlo: notebooks/06_guided_monte_carlo.ipynb
   - Guides:
       - The paper's conventions: paper-conventions.md
       - Extending jaxentry: extending.md
