@@ -1,5 +1,6 @@
 """Public namespace ``jaxentry.guidance``: re-exports :mod:`jaxentry.models._guidance`
-and the predictor-corrector laws of :mod:`jaxentry.solvers._predictor_corrector`.
+the predictor-corrector laws of :mod:`jaxentry.solvers._predictor_corrector` and the
+equilibrium-glide aerocapture law of :mod:`jaxentry.solvers._equilibrium_glide`.
 
 The guided flight itself is :func:`jaxentry.fly_guided`; the reference and its tracking
 law are built by :func:`jaxentry.tracking_reference`.
@@ -13,6 +14,7 @@ from .models._guidance import (
     OpenLoop,
     ReferenceTracking,
 )
+from .solvers._equilibrium_glide import EquilibriumGlide, GlideMemory
 from .solvers._predictor_corrector import (
     AbstractPredictorCorrector,
     ApoapsisTargeting,
@@ -33,4 +35,6 @@ __all__ = [
     "RangeTargeting",
     "Prediction",
     "DensityMemory",
+    "EquilibriumGlide",
+    "GlideMemory",
 ]
