@@ -244,24 +244,19 @@ def run(args) -> int:
         print(f"{until.statistic} of {until.output}: {est:.6g}, 95 % interval [{lo:.6g}, "
               f"{hi:.6g}] after {m} samples: {state}")  # fmt: skip
     print(f"wrote {args.output}")
-    if args.figure:
-        plt = pyplot("--figure")
-        fig = monte_carlo_hist(mc, planet=pl)
-        fig.savefig(args.figure, dpi=120)
-        plt.close(fig)
-        print(f"wrote {args.figure}")
-    if args.footprint:
-        plt = pyplot("--footprint")
-        fig = footprint(mc, planet=pl)
-        fig.savefig(args.footprint, dpi=120)
-        plt.close(fig)
-        print(f"wrote {args.footprint}")
-    if args.convergence_figure:
-        plt = pyplot("--convergence-figure")
-        fig = monte_carlo_convergence(mc, statistic=until.statistic, output=until.output)
-        fig.savefig(args.convergence_figure, dpi=120)
-        plt.close(fig)
-        print(f"wrote {args.convergence_figure}")
+    figures = (
+        ("--figure", args.figure, lambda: monte_carlo_hist(mc, planet=pl)),
+        ("--footprint", args.footprint, lambda: footprint(mc, planet=pl)),
+        ("--convergence-figure", args.convergence_figure,
+         lambda: monte_carlo_convergence(mc, statistic=until.statistic, output=until.output)),
+    )  # fmt: skip
+    for flag, path, draw in figures:
+        if path:
+            plt = pyplot(flag)
+            fig = draw()
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+            print(f"wrote {path}")
     return 0
 
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..models._planet import Planet
 from ..studies._monte_carlo import MonteCarloResult
-from ._monte_carlo import _index, ellipse
+from ._monte_carlo import _index, scatter_with_ellipses
 from ._mpl import figure_of, subplots
 from ._units import Units, units_of
 
@@ -62,14 +62,9 @@ def footprint(
         fig, ax = subplots(figsize=(5.6, 5.0))
     else:
         fig = figure_of(ax)
-    ax.scatter(pts[:, 0], pts[:, 1], s=6, alpha=0.5, color="tab:blue",
-               label=f"end points (N = {len(pts)})")  # fmt: skip
-    if len(pts) > 2:
-        cov = np.cov(pts.T)
-        for k, r in enumerate(sigmas):
-            ax.plot(*ellipse(pts.mean(0), cov, float(r)), "--", color="tab:blue", lw=1,
-                    label="sample covariance " + ", ".join(f"{s:g}σ" for s in sigmas)
-                    if k == 0 else None)  # fmt: skip
+    radii = ", ".join(f"{s:g}σ" for s in sigmas)
+    scatter_with_ellipses(ax, pts, sigmas, f"end points (N = {len(pts)})",
+                          f"sample covariance {radii}")  # fmt: skip
     ax.plot(0.0, 0.0, "r+", ms=14, mew=2, label="target")
     ax.set_xlabel(f"crossrange error [{word}]")
     ax.set_ylabel(f"range error, short of the target > 0 [{word}]")

@@ -52,6 +52,19 @@ def ellipse(
     return m[0] + z[0], m[1] + z[1]
 
 
+def scatter_with_ellipses(
+    ax: Axes, pts: np.ndarray, sigmas: Sequence[float], label: str, ellipse_label: str
+) -> None:
+    """The points (n, 2) and, with more than two, their own covariance's ellipses at the
+    Mahalanobis radii ``sigmas`` (dashed)."""
+    ax.scatter(pts[:, 0], pts[:, 1], s=6, alpha=0.5, color="tab:blue", label=label)
+    if len(pts) > 2:
+        cov = np.cov(pts.T)
+        for k, r in enumerate(sigmas):
+            ax.plot(*ellipse(pts.mean(0), cov, float(r)), "--", color="tab:blue", lw=1,
+                    label=ellipse_label if k == 0 else None)  # fmt: skip
+
+
 def monte_carlo_hist(
     mc: MonteCarloResult,
     *,
@@ -155,13 +168,7 @@ def monte_carlo_scatter(
         fig, ax = subplots(figsize=(5.5, 4.5))
     else:
         fig = figure_of(ax)
-    ax.scatter(pts[:, 0], pts[:, 1], s=6, alpha=0.5, color="tab:blue",
-               label=f"Monte Carlo (N = {len(pts)})")  # fmt: skip
-    if len(pts) > 2:
-        cov = np.cov(pts.T)
-        for k, r in enumerate(sigmas):
-            ax.plot(*ellipse(pts.mean(0), cov, float(r)), "--", color="tab:blue", lw=1,
-                    label="sample covariance" if k == 0 else None)  # fmt: skip
+    scatter_with_ellipses(ax, pts, sigmas, f"Monte Carlo (N = {len(pts)})", "sample covariance")
     li, lj = _linear_index(linear, nx), _linear_index(linear, ny)
     if linear is not None:
         mean = np.array([linear.mean[li], linear.mean[lj]]) * scale
