@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import jax
+import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -46,3 +47,63 @@ if _cache is not None:
 else:
     # the CLI's own persistent cache (in the user's cache directory) stays off too
     os.environ["JAXENTRY_CACHE_DIR"] = "0"
+
+
+# --- scheduling the slow tier on few cores -------------------------------------------------
+# The slow tier is a few dozen tests of one to five minutes among ~150 shorter ones. Started
+# first and handed out one at a time (.ci/run passes --maxschedchunk 1), the long ones do not
+# end up queued behind each other on one worker at the end of the run. The list names the
+# tests measured above ~90 s on 2 cores (--durations); order matters only for speed.
+_LONG_FIRST = (
+    "test_notebooks.py::test_notebook_runs",
+    "test_distributed.py",
+    "test_cli_montecarlo_guided.py",
+    "test_annotations.py",
+    "test_corridor.py::test_width_gradient",
+    "test_corridor.py::test_entry_bounds_satisfy",
+    "test_fast_kernel.py",
+    "test_cli_three_dof.py",
+    "test_equilibrium_glide.py::test_glide_aerocapture",
+    "test_predictor_corrector.py",
+    "test_docs.py::test_extending_example_runs",
+    "test_readme.py",
+    "test_optimise.py::test_maximum_crossrange",
+    "test_options.py",
+    "test_fit.py::test_vmapped_fit_core",
+    "test_guidance.py::test_campaign_gradient",
+    "test_sensitivity.py",
+)
+
+
+def _rank(item) -> int:
+    if item.get_closest_marker("slow") is None:  # the default tier keeps its order
+        return len(_LONG_FIRST)
+    nodeid = item.nodeid.split("/")[-1]
+    for rank, prefix in enumerate(_LONG_FIRST):
+        if nodeid.startswith(prefix):
+            return rank
+    return len(_LONG_FIRST)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    items.sort(key=_rank)  # stable: within a rank, the collection order
+
+
+# --- a worker that dies ---------------------------------------------------------------------
+# JAX's persistent-cache write (compilation_cache.put_executable_and_time, serialising an XLA
+# CPU executable) has been seen to segfault at random, once in two CI runs of ~650 tests,
+# taking its xdist worker down; the same test then passed alone on the same cache. A test
+# whose worker crashed is run once more on a fresh worker; a second crash fails it. A test
+# that fails (rather than kills its process) is never rerun.
+_CRASH_RERUNS = 1
+_crashes: dict[str, int] = {}
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_handlecrashitem(crashitem, report, sched):
+    if _crashes.get(crashitem, 0) >= _CRASH_RERUNS:
+        return
+    _crashes[crashitem] = _crashes.get(crashitem, 0) + 1
+    sched.mark_test_pending(crashitem)
+    report.outcome = "rerun"
+    report.longrepr = f"{report.longrepr}; rerunning it once on a new worker"

@@ -2,7 +2,7 @@
 as written, each in a fresh module namespace, and ``mkdocs build --strict`` succeeds.
 
 The examples that solve something compile JAX programs: they are marked slow and run only
-with ``JAXENTRY_DOCS_EXAMPLES=1`` (a step of .ci/run of its own); the ones that only build
+with ``JAXENTRY_DOCS_EXAMPLES=1`` (.ci/run sets it for the slow tier); the ones that only build
 models, and the structural checks, are quick.
 """
 
@@ -69,8 +69,8 @@ def _blocks(page: str) -> list[tuple[str, str]]:
 
 
 # The examples that solve compile ~4 minutes of JAX programs between them: .ci/run runs
-# them as a step of their own after the suite (JAXENTRY_DOCS_EXAMPLES=1), which keeps the
-# README's test command inside its 10-minute budget on 2 cores.
+# them with the slow tier (JAXENTRY_DOCS_EXAMPLES=1), which keeps the README's test command
+# inside its 10-minute budget on 2 cores.
 _RUN_SOLVING = os.environ.get("JAXENTRY_DOCS_EXAMPLES", "") not in ("", "0")
 _SOLVING_MARKS = [
     pytest.mark.slow,

@@ -116,6 +116,31 @@ def test_custom_function_and_memory_is_bounded_by_the_call_size():
     assert seen == [()]
 
 
+def test_a_short_batch_is_not_padded_to_a_whole_call(monkeypatch):
+    """A batch smaller than one call (or a last call's remainder) runs in the fewest
+    chunks that hold it, rounded up to a power of two, not padded to the whole call: the
+    kernel's row counts, and the outputs equal to the elementwise values."""
+    from jaxentry.studies import _sweep
+
+    rows, kernel = [], _sweep._kernel
+
+    def counting(fn, shared, xs, batch_size):
+        rows.append(int(jax.tree_util.tree_leaves(xs)[0].shape[0]))
+        return kernel(fn, shared, xs, batch_size)
+
+    monkeypatch.setattr(_sweep, "_kernel", counting)
+
+    def fn(planet, vehicle, entry):
+        return {"v2": entry.speed**2}
+
+    for n, expected in ((20, [32]), (40, [64]), (64, [64]), (150, [128, 32]), (3, [16])):
+        rows.clear()
+        e = _entries(n)
+        r = je.sweep(EARTH, _vehicle(), e, fn=fn, batch_size=16, chunks_per_call=8)
+        assert rows == expected, (n, rows)
+        np.testing.assert_array_equal(r.outputs["v2"], np.asarray(e.speed) ** 2)
+
+
 def test_bad_sweep_arguments():
     with pytest.raises(ValueError, match="leading axis"):
         je.sweep(EARTH, _vehicle(jnp.ones(3)), _entries(4), in_axes=(None, 0, 0))

@@ -223,6 +223,9 @@ def sweep(
         batch_size: trajectories vmapped together (``jax.lax.map`` batch size).
         chunks_per_call: batches per compiled call and device; a call holds
             ``batch_size * chunks_per_call * n_devices`` trajectories and bounds memory.
+            A smaller batch (or the last call's remainder) runs in the fewest batches
+            per device that hold it, rounded up to a power of two (each such size is
+            compiled once).
         devices: devices to shard over (default: all of ``jax.devices()``).
         progress: report progress on stderr: a note while the first call compiles,
             then a bar (tqdm's, where installed) whose rate and ETA are measured after
@@ -348,7 +351,8 @@ class _Calls:
     ``calls(fn, part, m, compact)`` evaluates ``fn`` over the m elements of ``part`` in
     calls of ``batch_size * chunks_per_call * n_devices`` (the second pass of a two-pass
     sweep, ``compact``, in calls of one chunk per device, so its few elements fill whole
-    chunks) and returns (host output leaves, treedef, lanes run). ``bar`` (a
+    chunks; a last call with fewer rows in the fewest chunks per device that hold them,
+    rounded up to a power of two) and returns (host output leaves, treedef, lanes run). ``bar`` (a
     :class:`Progress`) is told the finished count plus ``offset``.
     """
 
@@ -361,11 +365,17 @@ class _Calls:
         self.offset = 0
 
     def __call__(self, fn_, part, m, compact):
-        size = self.batch_size * self.n_dev if compact else self.per_call
-        host_out, treedef = None, None
+        step = self.batch_size * self.n_dev  # one chunk per device
+        size = step if compact else self.per_call
+        host_out, treedef, lanes = None, None, 0
         for c in range(-(-m // size)):
             lo, hi = c * size, min((c + 1) * size, m)
-            xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=size), part)
+            # a last (or only) call with fewer rows runs the fewest chunks per device that
+            # hold them, rounded up to a power of two: at most four more programs to compile
+            # (chunks_per_call 8), and a 256-row sweep no longer computes 1024 padded rows
+            call = min(size, step * (1 << (-(-(hi - lo) // step) - 1).bit_length()))
+            lanes += call
+            xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=call), part)
             if self.mesh is None:
                 out = _kernel(fn_, self.shared, jtu.tree_map(jnp.asarray, xs), self.batch_size)
             else:
@@ -379,7 +389,7 @@ class _Calls:
                 dst[lo:hi] = src
             if not compact and self.bar is not None:
                 self.bar.update(self.offset + hi)
-        return host_out, treedef, -(-m // size) * size
+        return host_out, treedef, lanes
 
 
 def _padded(x, lo: int, hi: int, size: int) -> np.ndarray:
