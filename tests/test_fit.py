@@ -192,3 +192,58 @@ def test_vmapped_fit_core_recovers_16_programs():
         np.testing.assert_allclose(
             np.asarray(out.x[i]), np.asarray(single.parameters).ravel(), rtol=1e-6
         )
+
+
+# ---------------------------------------------------------------- the 3-DOF model: a bank fit
+
+EARTH = je.planets.EARTH
+CAPSULE = je.Vehicle(1 / (300 * 1.45), je.aero.Constant(0.35 * 1.45, 1.45), nose_radius=0.6)
+ENTRY_3D = je.EntryState3D.from_degrees(120e3, 7500.0, -1.5, 0.0, 0.0, 60.0)
+
+
+def _reversal(magnitude_deg, switch_s):
+    from jaxentry.programs import Reversals
+
+    return Reversals(ConstantSchedule(np.deg2rad(magnitude_deg)), jnp.array([switch_s]),
+                     variable="time", width=5.0)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_3dof_bank_fit_recovers_magnitude_and_reversal_time():
+    """A 3-DOF target flown with a 50 deg bank reversed at 120 s over the rotating, oblate
+    Earth (speeds, flight-path angles and headings at 15 times): from 40 deg and 100 s the
+    fit finds both, the aerodynamics left as they were."""
+    truth = je.solve_exact(EARTH, CAPSULE, ENTRY_3D, bank=_reversal(50.0, 120.0),
+                           times=jnp.linspace(20.0, 300.0, 15))  # fmt: skip
+    target = je.FitTarget.from_trajectory(truth, at="time")
+    assert target.heading is not None  # a Trajectory3D gives its headings
+    res = je.fit_lift_program(EARTH, CAPSULE, ENTRY_3D, target, bank=_reversal(40.0, 100.0))
+    assert res.converged, res.message
+    assert float(res.bank.magnitude.value) == pytest.approx(np.deg2rad(50.0), abs=1e-9)
+    assert float(res.bank.switches[0]) == pytest.approx(120.0, abs=1e-6)
+    assert np.max(np.abs(res.speed_residual)) < 1e-6  # m/s
+    assert np.max(np.abs(res.angle_residual)) < 1e-9  # rad
+    assert np.max(np.abs(res.heading_residual)) < 1e-9  # rad
+    assert float(res.vehicle.aero.lift) == float(CAPSULE.aero.lift)
+
+
+def test_3dof_fit_arguments_are_checked_before_compiling():
+    planet, vehicle, entry, _ = je.paper.case(1)
+    target = je.FitTarget([7000.0, 6900.0], [-0.1, -0.1], altitudes=[100e3, 90e3])
+    with pytest.raises(ValueError, match="3-DOF entry"):
+        je.fit_lift_program(planet, vehicle, entry, target, bank=0.3)
+    with pytest.raises(ValueError, match="3-DOF entry"):
+        je.fit_lift_program(planet, vehicle, entry, target, bank_parameters=lambda b: b.value)
+    lateral = je.FitTarget([7000.0, 6900.0], [-0.1, -0.1], altitudes=[100e3, 90e3],
+                           heading=[1.0, 1.0])  # fmt: skip
+    with pytest.raises(ValueError, match="headings needs a 3-DOF entry"):
+        je.fit_lift_program(planet, vehicle, entry, lateral)
+    with pytest.raises(ValueError, match="exact solve only"):
+        je.fit_lift_program(EARTH, CAPSULE, ENTRY_3D, target, bank=0.3, model="series")
+    with pytest.raises(ValueError, match="nothing to fit"):
+        je.fit_lift_program(EARTH, CAPSULE, ENTRY_3D, target, bank=0.3,
+                            bank_parameters=lambda b: ())  # fmt: skip
+    with pytest.raises(ValueError, match="heading must have the shape"):
+        je.FitTarget([7000.0, 6900.0], [-0.1, -0.1], altitudes=[100e3, 90e3], heading=[1.0])
+    with pytest.raises(ValueError, match="heading_scale"):
+        je.FitTarget([7000.0], [-0.1], altitudes=[100e3], heading=[1.0], heading_scale=0.0)

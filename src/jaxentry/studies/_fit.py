@@ -1,8 +1,11 @@
 """Fitting a lift program to a target trajectory: :func:`fit_lift_program`.
 
-The loss is the least-squares misfit of speeds and flight-path angles at the target's
-altitudes (or times), each normalised by a scale (``FitTarget.speed_scale``,
-``FitTarget.angle_scale``). Methods:
+The loss is the least-squares misfit of speeds and flight-path angles (and, for the 3-DOF
+model, headings) at the target's altitudes (or times), each normalised by a scale
+(``FitTarget.speed_scale``, ``FitTarget.angle_scale``, ``FitTarget.heading_scale``). With
+an :class:`~jaxentry.EntryState3D` entry the fitted program may be the bank program
+(``bank=``, ``bank_parameters=``: constant, knots, reversal times) as well as the
+aerodynamics. Methods:
 
 * ``"lm"`` (default): ``optimistix.least_squares`` with ``optimistix.LevenbergMarquardt``
   on parameters rescaled by the initial Jacobian's column norms (Marquardt's scaling), so
@@ -38,8 +41,9 @@ from jaxtyping import Array, ArrayLike, Float, PyTree
 
 from ..core._validate import as_float, check_positive
 from ..models._planet import Planet
-from ..models._programs import default_parameters
+from ..models._programs import AbstractSchedule, ConstantSchedule, default_parameters
 from ..models._state import EntryState
+from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
 from ..solvers._limits import Limits, resolve_limits
@@ -64,6 +68,10 @@ class FitTarget(eqx.Module):
         speed_scale: residual divisor for speeds [length/time] (default 1e-3 of the first
             target speed).
         angle_scale: residual divisor for angles [rad] (default 1e-3 rad = 0.057 deg).
+        heading: target planet-relative headings [rad], clockwise from north, or None
+            (3-DOF fits only: the lateral motion, which speeds and flight-path angles do
+            not see, e.g. the side of the bank and the time of a reversal).
+        heading_scale: residual divisor for headings [rad] (default 1e-3 rad).
     """
 
     altitudes: Float[Array, " n"] | None
@@ -72,6 +80,8 @@ class FitTarget(eqx.Module):
     flight_path_angle: Float[Array, " n"]
     speed_scale: Float[Array, ""]
     angle_scale: Float[Array, ""]
+    heading: Float[Array, " n"] | None
+    heading_scale: Float[Array, ""]
 
     def __init__(
         self,
@@ -82,6 +92,8 @@ class FitTarget(eqx.Module):
         times: Float[ArrayLike, " n"] | None = None,
         speed_scale: Float[ArrayLike, ""] | None = None,
         angle_scale: Float[ArrayLike, ""] = 1e-3,
+        heading: Float[ArrayLike, " n"] | None = None,
+        heading_scale: Float[ArrayLike, ""] = 1e-3,
     ):
         if (altitudes is None) == (times is None):
             raise ValueError("give exactly one of altitudes or times")
@@ -96,14 +108,32 @@ class FitTarget(eqx.Module):
                 "speed, flight_path_angle and altitudes/times must be 1-D of one length; got "
                 f"{self.speed.shape}, {self.flight_path_angle.shape}, {where.shape}"
             )
+        self.heading = None if heading is None else as_float(heading)
+        if self.heading is not None and self.heading.shape != n:
+            raise ValueError(f"heading must have the shape of speed, {n}; got {self.heading.shape}")
         self.speed_scale = as_float(1e-3 * self.speed[0] if speed_scale is None else speed_scale)
         self.angle_scale = as_float(angle_scale)
+        self.heading_scale = as_float(heading_scale)
         check_positive("speed_scale", self.speed_scale, unit="(length/time)")
         check_positive("angle_scale", self.angle_scale, unit="(rad)")
+        check_positive("heading_scale", self.heading_scale, unit="(rad)")
 
     @classmethod
-    def from_trajectory(cls, trajectory: Trajectory, *, at: str = "altitude", **kw) -> FitTarget:
-        """A target from a (single, unbatched) trajectory's outputs, at its altitudes or times."""
+    def from_trajectory(
+        cls, trajectory: Trajectory, *, at: str = "altitude", heading: bool | None = None, **kw
+    ) -> FitTarget:
+        """A target from a (single, unbatched) trajectory's outputs, at its altitudes or times.
+
+        ``heading``: include the headings (default: where the trajectory has them, a 3-DOF
+        :class:`~jaxentry.Trajectory3D`).
+        """
+        has_heading = hasattr(trajectory, "heading")
+        if heading is None:
+            heading = has_heading
+        if heading and not has_heading:
+            raise ValueError("heading=True needs a 3-DOF trajectory (Trajectory3D)")
+        if heading:
+            kw = {"heading": trajectory.heading, **kw}
         if at not in ("altitude", "time"):
             raise ValueError(f"at must be 'altitude' or 'time'; got {at!r}")
         if not bool(np.all(np.asarray(trajectory.reached))):
@@ -122,9 +152,12 @@ class FitResult:
         parameters: the fitted leaves (the structure ``parameters=`` selects).
         loss_history: loss after each iteration (index 0: the start), numpy array.
         loss: final loss 0.5 * sum(residual**2).
-        residual: final normalised residuals (speeds first, then angles).
+        residual: final normalised residuals (speeds first, then angles, then headings
+            where the target has them).
         speed_residual: model - target speeds [length/time].
         angle_residual: model - target angles [rad].
+        bank: the fitted bank program (3-DOF), or None.
+        heading_residual: model - target headings [rad], or None.
         iterations: iterations used (all stages).
         converged: whether a tolerance (not the iteration limit) stopped it.
         message: which criterion stopped it, per stage.
@@ -142,24 +175,53 @@ class FitResult:
     converged: bool
     message: str
     stages: tuple
+    bank: AbstractSchedule | None = None
+    heading_residual: np.ndarray | None = None
 
 
 class _Args(eqx.Module):
     planet: Planet
     vehicle: Vehicle
-    entry: EntryState
+    entry: EntryState | EntryState3D
     target: FitTarget
+    bank: AbstractSchedule | None = None
 
 
-def _model_trajectory(args: _Args, vehicle: Vehicle, model: str, forward: bool, kw: dict):
+def _no_parameters(tree) -> tuple:
+    return ()
+
+
+class _Programs(eqx.Module):
+    """Which leaves a fit moves: ``aero(vehicle.aero)`` and, for the 3-DOF model,
+    ``bank(bank_program)``. ``unravel(x)`` gives ``(aero leaves, bank leaves)`` where
+    ``pair``, the aero leaves alone otherwise (:func:`fit_core`'s ``where``/``unravel``).
+    Static: equal wheres share a compilation."""
+
+    aero: Callable = eqx.field(static=True)
+    bank: Callable | None = eqx.field(static=True, default=None)
+    pair: bool = eqx.field(static=True, default=False)
+
+    def rebuilt(self, args: _Args, values) -> tuple[Vehicle, AbstractSchedule | None]:
+        aero_x, bank_x = values if self.pair else (values, ())
+        vehicle, bank = args.vehicle, args.bank
+        if jax.tree_util.tree_leaves(aero_x):
+            vehicle = eqx.tree_at(lambda v: self.aero(v.aero), vehicle, aero_x)
+        if self.bank is not None and jax.tree_util.tree_leaves(bank_x):
+            bank = eqx.tree_at(self.bank, bank, bank_x)
+        return vehicle, bank
+
+
+def _model_trajectory(args: _Args, vehicle: Vehicle, bank, model: str, forward: bool, kw: dict):
     tgt = args.target
     if model == "exact":
+        extra = {} if bank is None else {"bank": bank}
         return solve_exact(
             args.planet,
             vehicle,
             args.entry,
             altitudes=tgt.altitudes,
             times=tgt.times,
+            **extra,
             **_forward(kw, forward),
         )
     from ..solvers import _series  # noqa: PLC0415  (written by another module; imported lazily)
@@ -176,15 +238,17 @@ def _forward(kw: dict, forward: bool) -> dict:
     return {**kw, "adjoint": diffrax.ForwardMode()}
 
 
-def _residual_fn(where, unravel, model, forward, kw):
+def _residual_fn(where: _Programs, unravel, model, forward, kw):
     def residual(x, args: _Args):
-        vehicle = eqx.tree_at(lambda v: where(v.aero), args.vehicle, unravel(x))
-        tr = _model_trajectory(args, vehicle, model, forward, kw)
+        vehicle, bank = where.rebuilt(args, unravel(x))
+        tr = _model_trajectory(args, vehicle, bank, model, forward, kw)
         tgt = args.target
-        rv = (tr.speed - tgt.speed) / tgt.speed_scale
-        rg = (tr.flight_path_angle - tgt.flight_path_angle) / tgt.angle_scale
-        r = jnp.concatenate([rv, rg])
-        ok = jnp.concatenate([tr.reached, tr.reached]) & jnp.isfinite(r)
+        parts = [(tr.speed - tgt.speed) / tgt.speed_scale]
+        parts.append((tr.flight_path_angle - tgt.flight_path_angle) / tgt.angle_scale)
+        if tgt.heading is not None:
+            parts.append((tr.heading - tgt.heading) / tgt.heading_scale)
+        r = jnp.concatenate(parts)
+        ok = jnp.concatenate([tr.reached] * len(parts)) & jnp.isfinite(r)
         return jnp.where(ok, r, _BIG), ok
 
     return residual
@@ -193,10 +257,12 @@ def _residual_fn(where, unravel, model, forward, kw):
 def fit_lift_program(
     planet: Planet,
     vehicle: Vehicle,
-    entry: EntryState,
+    entry: EntryState | EntryState3D,
     target: FitTarget,
     *,
     parameters: Callable[[Any], PyTree[Array]] | None = None,
+    bank: AbstractSchedule | Float[ArrayLike, ""] | None = None,
+    bank_parameters: Callable[[Any], PyTree[Array]] | None = None,
     model: str = "exact",
     method: str = "lm",
     max_iterations: int = 100,
@@ -218,8 +284,18 @@ def fit_lift_program(
             starting program.
         target: a :class:`FitTarget` (speeds and angles at altitudes or times).
         parameters: ``where``-function from ``vehicle.aero`` to the leaves to fit (as for
-            :func:`equinox.tree_at`); default :func:`jaxentry.programs.default_parameters`.
-        model: ``"exact"``, ``"series"`` (altitude targets only) or ``"series+exact"``.
+            :func:`equinox.tree_at`); default :func:`jaxentry.programs.default_parameters`
+            (with a ``bank`` program the default keeps the aerodynamics fixed).
+        bank: for a 3-DOF entry (:class:`~jaxentry.EntryState3D`), the starting bank
+            program (a schedule of :mod:`jaxentry.programs`, or a constant angle [rad]),
+            whose leaves are fitted; the target may then hold headings
+            (``FitTarget(heading=...)``), which the side of the bank and the time of a
+            reversal need.
+        bank_parameters: ``where``-function from the bank program to the leaves to fit
+            (default: its :func:`~jaxentry.programs.default_parameters`); ``lambda b: ()``
+            keeps it fixed.
+        model: ``"exact"``, ``"series"`` (altitude targets only) or ``"series+exact"``;
+            the 3-DOF model has the exact one only.
         method: ``"lm"`` (Levenberg-Marquardt, forward-mode Jacobian), ``"lbfgs"`` or
             ``"adam"`` (optax, reverse-mode gradient).
         max_iterations: per stage (trial steps, accepted or rejected); for ``"lm"`` the
@@ -265,12 +341,30 @@ def fit_lift_program(
         raise ValueError(f"max_iterations must be an int >= 1; got {max_iterations!r}")
     if model != "exact" and target.times is not None:
         raise ValueError("model='series' needs a target at altitudes (the series has no time axis)")
-    where = default_parameters if parameters is None else parameters
-    p0 = where(vehicle.aero)
-    x0, unravel = ravel_pytree(p0)
-    if x0.size == 0:
-        raise ValueError("parameters selects no array leaves")
-    args = _Args(planet, vehicle, entry, target)
+    three_dof = isinstance(entry, EntryState3D)
+    if not three_dof:
+        if bank is not None or bank_parameters is not None:
+            raise ValueError("bank and bank_parameters are for a 3-DOF entry (EntryState3D)")
+        if target.heading is not None:
+            raise ValueError("a target with headings needs a 3-DOF entry (EntryState3D)")
+    elif model != "exact":
+        raise ValueError(f"the 3-DOF model has the exact solve only: model='exact'; got {model!r}")
+    if three_dof:
+        if bank is None:
+            bank = ConstantSchedule(0.0)  # lift up; fitted unless bank_parameters says not
+        elif not isinstance(bank, AbstractSchedule):
+            bank = ConstantSchedule(bank)  # a constant angle: its value is a parameter
+        aero_where = parameters if parameters is not None else _no_parameters
+        where = _Programs(aero_where, bank_parameters or default_parameters, pair=True)
+        x0, unravel = ravel_pytree((where.aero(vehicle.aero), where.bank(bank)))
+        if x0.size == 0:
+            raise ValueError("nothing to fit: parameters and bank_parameters select no leaves")
+    else:
+        where = _Programs(default_parameters if parameters is None else parameters)
+        x0, unravel = ravel_pytree(where.aero(vehicle.aero))
+        if x0.size == 0:
+            raise ValueError("parameters selects no array leaves")
+    args = _Args(planet, vehicle, entry, target, bank if three_dof else None)
     exact_kw = dict(solver_options or {})
     if options is not None or limits is not None:
         if solver_options:
@@ -302,16 +396,21 @@ def fit_lift_program(
         final = _residual_and_ok(jnp.asarray(x), args, where, unravel, stages[-1], kw)
     r, ok = (np.asarray(v) for v in final)
     n = target.speed.shape[0]
-    fitted = eqx.tree_at(lambda v: where(v.aero), vehicle, unravel(x))
+    fitted, fitted_bank = where.rebuilt(args, unravel(jnp.asarray(x)))
     r_out = np.where(np.asarray(ok), r, np.nan)
+    heading_residual = None
+    if target.heading is not None:
+        heading_residual = r_out[2 * n :] * float(target.heading_scale)
     return FitResult(
         vehicle=fitted,
+        bank=fitted_bank,
+        heading_residual=heading_residual,
         parameters=unravel(x),
         loss_history=np.asarray(history),
         loss=float(0.5 * np.sum(r**2)),
         residual=r_out,
         speed_residual=r_out[:n] * float(target.speed_scale),
-        angle_residual=r_out[n:] * float(target.angle_scale),
+        angle_residual=r_out[n : 2 * n] * float(target.angle_scale),
         iterations=total,
         converged=bool(converged),
         message="; ".join(messages),
@@ -523,11 +622,12 @@ def fit_core(
     static ``max_steps`` is ``max_iterations + 1`` rounded up to a power of two (at least
     128), a backstop behind the traced limit.
     """
+    programs = where if isinstance(where, _Programs) else _Programs(where)
     steps = max(_MIN_STEPS, 1 << int(max_iterations).bit_length())
     tol = {k: jnp.asarray(v, dtype=float) for k, v in
            dict(loss_tol=loss_tol, ftol=ftol, xtol=xtol, gtol=gtol).items()}  # fmt: skip
     return _fit_core(
-        x0, args, where=where, unravel=unravel, model=model, options=options,
+        x0, args, where=programs, unravel=unravel, model=model, options=options,
         max_iterations=jnp.asarray(max_iterations), max_steps=steps, **tol,
     )  # fmt: skip
 
