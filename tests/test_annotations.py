@@ -49,6 +49,8 @@ SCRIPT = textwrap.dedent(
     je.load_factor(je.planets.EARTH, v, 1e-4, 7000.0, 0.3, 1.0)
     e3 = je.EntryState3D.from_hyperbolic(je.planets.EARTH, 3000.0, 40e3, 120e3, latitude=0.3)
     je.EntryState3D.from_inertial(je.planets.EARTH, *e3.to_inertial(je.planets.EARTH, 10.0), 10.0)
+    je.EntryState3D.from_b_plane(je.planets.MARS, np.array([-2500.0, 1200.0, -400.0]), 4.2e6,
+                                 -1.5e6, 125e3, time=10.0)
     shape(lambda: je.solve_exact(je.planets.EARTH, v, e3, bank=0.5, times=jnp.array([1.0, 2.0]),
                                  altitudes=jnp.array([100e3])))
     shape(lambda: je.metrics(je.planets.EARTH, v, e3, bank=0.5, floor_altitude=40e3))

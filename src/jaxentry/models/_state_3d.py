@@ -208,3 +208,80 @@ class EntryState3D(eqx.Module):
         speed = jnp.sqrt(v_up**2 + v_east**2 + v_north**2)
         gamma = jnp.arctan2(v_up, jnp.hypot(v_east, v_north))
         return cls(r_i - planet.radius, speed, gamma, lon, lat, jnp.arctan2(v_east, v_north))
+
+    @classmethod
+    def from_b_plane(
+        cls,
+        planet: Planet,
+        v_infinity: Float[ArrayLike, "*batch 3"],
+        b_dot_t: Float[ArrayLike, "*batch"],
+        b_dot_r: Float[ArrayLike, "*batch"],
+        interface_altitude: Float[ArrayLike, "*batch"],
+        *,
+        time: Float[ArrayLike, ""] = 0.0,
+    ) -> EntryState3D:
+        """The planet-relative state at the entry interface of an arrival given by its
+        excess-velocity vector and B-plane aim point.
+
+        ``v_infinity`` [length/time] is the incoming asymptote's velocity in the planet's
+        inertial equatorial frame (z along the spin axis, x the prime meridian at time
+        0); the B-plane is spanned by ``T = S x z / |S x z|`` and ``R = S x T`` with
+        ``S = v_infinity / |v_infinity|``, and ``b_dot_t``, ``b_dot_r`` [length] place the
+        aim point in it (the usual convention with the planet's equator as the reference
+        plane; |B| is the impact parameter). The two-body (Keplerian, J2-free) hyperbola
+        through that aim point is followed inbound to ``interface_altitude`` [length],
+        reached at ``time`` [time] (which sets the planet's rotation angle), and the state
+        is made planet-relative with :meth:`from_inertial`. Its vacuum periapsis radius
+        is ``(mu / v_inf^2) (sqrt(1 + |B|^2 v_inf^4 / mu^2) - 1)``.
+        """
+        vinf = as_float(v_infinity)
+        bt, br = as_float(b_dot_t), as_float(b_dot_r)
+        if vinf.shape[-1:] != (3,):
+            raise ValueError(f"v_infinity must have a last axis of 3; got shape {vinf.shape}")
+        vc = concrete_array(vinf)
+        if vc is not None:
+            norm = np.linalg.norm(vc, axis=-1)
+            if not np.all(np.isfinite(vc)) or np.any(norm <= 0):
+                raise ValueError("v_infinity must be a finite, non-zero vector")
+            if np.any(np.hypot(vc[..., 0], vc[..., 1]) <= 1e-12 * norm):
+                raise ValueError(
+                    "v_infinity is along the planet's spin axis: the B-plane's T axis "
+                    "(S x z) is undefined"
+                )
+        btc, brc = concrete_array(bt), concrete_array(br)
+        mu = planet.mu
+        speed_inf = jnp.linalg.norm(vinf, axis=-1)
+        a = mu / speed_inf**2  # |semi-major axis|
+        if btc is not None and brc is not None and vc is not None:
+            b_c = np.hypot(btc, brc)
+            if np.any(b_c <= 0):
+                raise ValueError("the aim point |B| = hypot(b_dot_t, b_dot_r) must be > 0")
+            a_c = float(planet.mu) / np.linalg.norm(vc, axis=-1) ** 2
+            rp_c = a_c * (np.sqrt(1.0 + (b_c / a_c) ** 2) - 1.0)
+            ri_c = concrete_array(planet.radius + as_float(interface_altitude))
+            if ri_c is not None and np.any(rp_c > ri_c):
+                raise ValueError(
+                    "the aim point's vacuum periapsis lies above the interface (the arrival "
+                    f"never enters): periapsis radius {rp_c} > interface radius {ri_c}"
+                )
+        s_hat = vinf / speed_inf[..., None]
+        z = jnp.zeros_like(s_hat).at[..., 2].set(1.0)
+        t_hat = jnp.cross(s_hat, z)
+        t_hat = t_hat / jnp.linalg.norm(t_hat, axis=-1, keepdims=True)
+        r_hat = jnp.cross(s_hat, t_hat)
+        b_vec = bt[..., None] * t_hat + br[..., None] * r_hat
+        b = jnp.linalg.norm(b_vec, axis=-1)
+        b_hat = b_vec / b[..., None]
+        e = jnp.sqrt(1.0 + (b / a) ** 2)
+        sq = jnp.sqrt(e**2 - 1.0)
+        h_hat = jnp.cross(b_hat, s_hat)  # the orbit normal: r x v -> v_inf (B x S)
+        p_hat = s_hat / e[..., None] + (sq / e)[..., None] * b_hat  # towards periapsis
+        q_hat = jnp.cross(h_hat, p_hat)
+        semi_latus = a * (e**2 - 1.0)
+        r_i = planet.radius + as_float(interface_altitude)
+        cos_f = jnp.clip((semi_latus / r_i - 1.0) / e, -1.0, 1.0)
+        f = -jnp.arccos(cos_f)  # inbound: before periapsis
+        cf, sf = jnp.cos(f)[..., None], jnp.sin(f)[..., None]
+        pos = r_i[..., None] * (cf * p_hat + sf * q_hat)
+        vel = jnp.sqrt(mu / semi_latus)[..., None] * (-sf * p_hat + (e[..., None] + cf) * q_hat)
+        return cls.from_inertial(planet, pos, vel, time)
