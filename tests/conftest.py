@@ -49,50 +49,10 @@ else:
     os.environ["JAXENTRY_CACHE_DIR"] = "0"
 
 
-# --- scheduling the slow tier on few cores -------------------------------------------------
-# The slow tier is a few dozen tests of one to five minutes among ~150 shorter ones. Started
-# first and handed out one at a time (.ci/run passes --maxschedchunk 1), the long ones do not
-# end up queued behind each other on one worker at the end of the run. The list names the
-# tests measured above ~90 s on 2 cores (--durations); order matters only for speed.
-_LONG_FIRST = (
-    "test_notebooks.py::test_notebook_runs",
-    "test_distributed.py",
-    "test_cli_montecarlo_guided.py",
-    "test_annotations.py",
-    "test_corridor.py::test_width_gradient",
-    "test_corridor.py::test_entry_bounds_satisfy",
-    "test_fast_kernel.py",
-    "test_cli_three_dof.py",
-    "test_equilibrium_glide.py::test_glide_aerocapture",
-    "test_predictor_corrector.py",
-    "test_docs.py::test_extending_example_runs",
-    "test_readme.py",
-    "test_optimise.py::test_maximum_crossrange",
-    "test_options.py",
-    "test_fit.py::test_vmapped_fit_core",
-    "test_guidance.py::test_campaign_gradient",
-    "test_sensitivity.py",
-)
-
-
-def _rank(item) -> int:
-    if item.get_closest_marker("slow") is None:  # the default tier keeps its order
-        return len(_LONG_FIRST)
-    nodeid = item.nodeid.split("/")[-1]
-    for rank, prefix in enumerate(_LONG_FIRST):
-        if nodeid.startswith(prefix):
-            return rank
-    return len(_LONG_FIRST)
-
-
-def pytest_collection_modifyitems(session, config, items):
-    items.sort(key=_rank)  # stable: within a rank, the collection order
-
-
 # --- a worker that dies ---------------------------------------------------------------------
 # JAX's persistent-cache write (compilation_cache.put_executable_and_time, serialising an XLA
-# CPU executable) has been seen to segfault at random, once in two CI runs of ~650 tests,
-# taking its xdist worker down; the same test then passed alone on the same cache. A test
+# CPU executable) has segfaulted at random in each of the last two CI runs (~680 tests),
+# taking its xdist worker down, in a different test each time; rerun, the test passed. A test
 # whose worker crashed is run once more on a fresh worker; a second crash fails it. A test
 # that fails (rather than kills its process) is never rerun.
 _CRASH_RERUNS = 1
