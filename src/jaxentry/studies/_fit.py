@@ -49,6 +49,7 @@ from ..solvers._exact import solve_exact
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._trajectory import Trajectory
+from ._free_parameters import FreeParameters
 
 __all__ = ["FitTarget", "FitResult", "fit_lift_program", "MODELS", "METHODS"]
 
@@ -191,26 +192,6 @@ def _no_parameters(tree) -> tuple:
     return ()
 
 
-class _Programs(eqx.Module):
-    """Which leaves a fit moves: ``aero(vehicle.aero)`` and, for the 3-DOF model,
-    ``bank(bank_program)``. ``unravel(x)`` gives ``(aero leaves, bank leaves)`` where
-    ``pair``, the aero leaves alone otherwise (:func:`fit_core`'s ``where``/``unravel``).
-    Static: equal wheres share a compilation."""
-
-    aero: Callable = eqx.field(static=True)
-    bank: Callable | None = eqx.field(static=True, default=None)
-    pair: bool = eqx.field(static=True, default=False)
-
-    def rebuilt(self, args: _Args, values) -> tuple[Vehicle, AbstractSchedule | None]:
-        aero_x, bank_x = values if self.pair else (values, ())
-        vehicle, bank = args.vehicle, args.bank
-        if jax.tree_util.tree_leaves(aero_x):
-            vehicle = eqx.tree_at(lambda v: self.aero(v.aero), vehicle, aero_x)
-        if self.bank is not None and jax.tree_util.tree_leaves(bank_x):
-            bank = eqx.tree_at(self.bank, bank, bank_x)
-        return vehicle, bank
-
-
 def _model_trajectory(args: _Args, vehicle: Vehicle, bank, model: str, forward: bool, kw: dict):
     tgt = args.target
     if model == "exact":
@@ -238,9 +219,9 @@ def _forward(kw: dict, forward: bool) -> dict:
     return {**kw, "adjoint": diffrax.ForwardMode()}
 
 
-def _residual_fn(where: _Programs, unravel, model, forward, kw):
+def _residual_fn(where: FreeParameters, unravel, model, forward, kw):
     def residual(x, args: _Args):
-        vehicle, bank = where.rebuilt(args, unravel(x))
+        vehicle, bank = where.rebuilt(args.vehicle, args.bank, unravel(x))
         tr = _model_trajectory(args, vehicle, bank, model, forward, kw)
         tgt = args.target
         parts = [(tr.speed - tgt.speed) / tgt.speed_scale]
@@ -355,12 +336,12 @@ def fit_lift_program(
         elif not isinstance(bank, AbstractSchedule):
             bank = ConstantSchedule(bank)  # a constant angle: its value is a parameter
         aero_where = parameters if parameters is not None else _no_parameters
-        where = _Programs(aero_where, bank_parameters or default_parameters, pair=True)
+        where = FreeParameters(aero_where, bank_parameters or default_parameters, pair=True)
         x0, unravel = ravel_pytree((where.aero(vehicle.aero), where.bank(bank)))
         if x0.size == 0:
             raise ValueError("nothing to fit: parameters and bank_parameters select no leaves")
     else:
-        where = _Programs(default_parameters if parameters is None else parameters)
+        where = FreeParameters(default_parameters if parameters is None else parameters)
         x0, unravel = ravel_pytree(where.aero(vehicle.aero))
         if x0.size == 0:
             raise ValueError("parameters selects no array leaves")
@@ -396,7 +377,7 @@ def fit_lift_program(
         final = _residual_and_ok(jnp.asarray(x), args, where, unravel, stages[-1], kw)
     r, ok = (np.asarray(v) for v in final)
     n = target.speed.shape[0]
-    fitted, fitted_bank = where.rebuilt(args, unravel(jnp.asarray(x)))
+    fitted, fitted_bank = where.rebuilt(args.vehicle, args.bank, unravel(jnp.asarray(x)))
     r_out = np.where(np.asarray(ok), r, np.nan)
     heading_residual = None
     if target.heading is not None:
@@ -622,7 +603,7 @@ def fit_core(
     static ``max_steps`` is ``max_iterations + 1`` rounded up to a power of two (at least
     128), a backstop behind the traced limit.
     """
-    programs = where if isinstance(where, _Programs) else _Programs(where)
+    programs = where if isinstance(where, FreeParameters) else FreeParameters(where)
     steps = max(_MIN_STEPS, 1 << int(max_iterations).bit_length())
     tol = {k: jnp.asarray(v, dtype=float) for k, v in
            dict(loss_tol=loss_tol, ftol=ftol, xtol=xtol, gtol=gtol).items()}  # fmt: skip

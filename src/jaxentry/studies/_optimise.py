@@ -38,6 +38,7 @@ from ..models._vehicle import Vehicle
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import metrics
 from ..solvers._options import SolverOptions, resolve_options
+from ._free_parameters import FreeParameters
 from ._sensitivity import LATERAL_OUTPUTS, METRIC_OUTPUTS
 
 __all__ = [
@@ -259,15 +260,11 @@ def optimise_program(
     )  # fmt: skip
     sign = -1.0 if maximise else 1.0
 
+    programs = FreeParameters(where, None if bank is None else bank_where, pair=True)
+
     def rebuilt(x):
         """The vehicle and bank program with the parameters ``x``."""
-        aero_x, bank_x = unravel(x)
-        v, b = vehicle, bank
-        if jax.tree_util.tree_leaves(start[0]):
-            v = eqx.tree_at(lambda v: where(v.aero), vehicle, aero_x)
-        if bank is not None and jax.tree_util.tree_leaves(start[1]):
-            b = eqx.tree_at(bank_where, bank, bank_x)
-        return v, b
+        return programs.rebuilt(vehicle, bank, unravel(x))
 
     def values(x, o):
         v, b = rebuilt(x)
