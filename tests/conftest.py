@@ -67,3 +67,16 @@ def pytest_handlecrashitem(crashitem, report, sched):
     sched.mark_test_pending(crashitem)
     report.outcome = "rerun"
     report.longrepr = f"{report.longrepr}; rerunning it once on a new worker"
+
+
+# --- the extended tier ------------------------------------------------------------------------
+# The heaviest second cross-checks (a larger configuration of a test that also runs in the slow
+# tier, a property checked again through another entry point) are marked ``extended``: they are
+# part of the slow tier (``pytest -m slow`` runs them) but .ci/run leaves them out
+# (``-m "slow and not extended"``) to stay inside its 90-minute budget on 2 cores. Run them with
+# ``pytest -m extended`` before a release.
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.get_closest_marker("extended") is not None:
+            item.add_marker(pytest.mark.slow)

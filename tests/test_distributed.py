@@ -77,7 +77,11 @@ def _launch(count, tmp_path, out=None, chunk=1024):
     return results, texts
 
 
-@pytest.mark.parametrize("count, streamed", [(2, False), (4, True)])
+# four processes, streamed: the extended tier (tests/conftest.py); the streamed path also runs
+# in the resume tests below
+@pytest.mark.parametrize(
+    "count, streamed", [(2, False), pytest.param(4, True, marks=pytest.mark.extended)]
+)
 def test_processes_equal_one_process(count, streamed, tmp_path, reference):
     out = tmp_path / "out" if streamed else None
     results, logs = _launch(count, tmp_path, out=out)
@@ -159,6 +163,7 @@ def test_monte_carlo_streams_and_resumes(tmp_path):
     np.testing.assert_array_equal(again.percentiles[99.0], want.percentiles[99.0])
 
 
+@pytest.mark.extended
 def test_cli_distributed_sweep_equals_one_process(tmp_path):
     """``jaxentry sweep --distributed`` on 2 loopback processes, streamed to one directory:
     process 0's CSV equals the single-process command's, row for row."""
@@ -202,6 +207,7 @@ np.savez(result, overshoot=np.asarray(c.overshoot), undershoot=np.asarray(c.unde
 """
 
 
+@pytest.mark.extended
 def test_corridor_map_is_shared_out_over_processes(tmp_path):
     port, procs = _port(), []
     for i in range(2):

@@ -79,8 +79,26 @@ _SOLVING_MARKS = [
     ),
 ]
 
+# The heaviest solving examples whose result another slow test checks against a reference
+# (the corridor's gradient against finite differences, the aerocapture corridor's apoapsis,
+# the common-random-number campaign gradient, the guided aerocapture campaign): the
+# extended tier (tests/conftest.py), which .ci/run leaves out.
+_EXTENDED = {
+    "corridors:an-aerocapture-corridor:2",
+    "corridors:gradients-of-a-corridor:4",
+    "sensitivities:differentiable-campaigns:4",
+    "guidance:aerocapture-a-numerical-predictor-corrector:3",
+}
+
+
+def _marks(name: str, code: str) -> list:
+    if not _SOLVES.search(code):
+        return []
+    return _SOLVING_MARKS + ([pytest.mark.extended] if name in _EXTENDED else [])
+
+
 EXAMPLES = [
-    pytest.param(code, id=name, marks=_SOLVING_MARKS if _SOLVES.search(code) else [])
+    pytest.param(code, id=name, marks=_marks(name, code))
     for page in PAGES
     for name, code in _blocks(page)
 ]
@@ -118,7 +136,8 @@ def test_example_runs(code, tmp_path, monkeypatch, capsys):
     assert capsys.readouterr().out.strip(), "the example prints nothing"
 
 
-@pytest.mark.slow
+# .ci/run builds the site with --strict itself: this test is for a local run (pytest -m extended)
+@pytest.mark.extended
 def test_mkdocs_build_strict(tmp_path):
     pytest.importorskip("mkdocs")
     for name in ("material", "mkdocstrings", "mkdocstrings_handlers.python", "mkdocs_jupyter"):

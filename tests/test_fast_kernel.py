@@ -284,7 +284,7 @@ def _central(f, p, steps):
     return jnp.stack(cols, axis=1)
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_metrics_gradients_of_the_fast_path_match_central_differences():
     p = jnp.array([np.deg2rad(-4.0), 0.3])
     fd = _central(lambda q: _metric_loss(q, None), p, [1e-6, 1e-6])
@@ -319,7 +319,7 @@ def test_solve_exact_gradients_of_the_fast_path_match_central_differences():
 # -- corridors -----------------------------------------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_corridor_bounds_are_unchanged_to_1e_7_deg():
     speeds = jnp.array([7800.0, 9000.0, 11000.0])
     veh = _vehicle(jnp.array([0.3, 0.2, 0.4]), jnp.array([100.0, 300.0, 150.0]))

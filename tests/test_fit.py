@@ -134,7 +134,7 @@ def test_cli_fit(capsys):
     assert "--n-altitudes must be >= 3" in capsys.readouterr().err
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_vmapped_fit_core_recovers_16_programs():
     """16 vehicles, 16 targets, one jax.vmap of the LM core: each fit recovers its own
     program (the programs are 2% apart or more, so a mixed-up batch fails by far) and

@@ -242,7 +242,7 @@ def test_dispersed_range_error_falls_tenfold_against_open_loop():
 # --------------------------------------------------------------------------------------
 # gradients, batches, bad input
 # --------------------------------------------------------------------------------------
-@pytest.mark.slow
+@pytest.mark.extended
 def test_gradients_match_central_differences():
     ref = _reference()
 

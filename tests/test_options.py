@@ -111,7 +111,7 @@ def test_components_reach_both_solves_of_sensitivities(counts):
     assert _reached(counts)
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_components_reach_fit_and_optimise(counts):
     from jaxentry.aero import ParabolicPolar, Polynomial
 

@@ -99,7 +99,7 @@ def test_the_prediction_is_the_flight_it_predicts():
     assert np.all(np.diff(np.asarray(predicted.miss)) < 0)
 
 
-@pytest.mark.slow
+@pytest.mark.extended
 def test_guided_aerocapture_campaign_meets_the_target_apoapsis():
     n = 100
     draws = case.DISPERSIONS.draw(jax.random.PRNGKey(7), np.arange(n))

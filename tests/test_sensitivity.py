@@ -113,6 +113,7 @@ def test_bad_names_and_dispersions(problem, forward):
         je.linear_covariance(forward, covariance=-np.eye(4))
 
 
+@pytest.mark.extended
 def test_speed_at_altitude_uses_every_solver_option(problem):
     """``speed@H`` / ``angle@H`` are solved with all of the user's options, not just rtol/atol.
 
@@ -139,6 +140,7 @@ def test_speed_at_altitude_uses_every_solver_option(problem):
     np.testing.assert_allclose(sens.jacobian[:2], np.asarray(jac), rtol=1e-10)
 
 
+@pytest.mark.extended
 def test_declared_dispersions_by_rounds_equal_one_block(problem):
     """A campaign of declared dispersions (normal, truncated normal, relative uniform and
     a density profile) run by rounds until the heat load's mean is known to 0.25 % (95 %
