@@ -73,8 +73,15 @@ def test_model_parameter_checks():
         je.Planet(-1.0, 1.0, je.atmosphere.Exponential(1.0, 1.0))
     with pytest.raises(ValueError, match="nose_radius must be finite and > 0"):
         je.Vehicle(0.5, je.aero.Constant(0.0, 0.5), nose_radius=0.0)
-    with pytest.raises(ValueError, match="strictly increasing"):
+    with pytest.raises(ValueError, match=r"altitudes must be strictly increasing; got \[0.0, 2.0"):
         je.atmosphere.Tabulated([0.0, 2.0, 1.0], [1.0, 0.5, 0.2])
+    # every table axis is checked by the same rule, naming the argument and showing it
+    with pytest.raises(ValueError, match=r"speeds must be strictly increasing; got \[1.0, 3.0"):
+        je.aero.Tabulated([1.0, 3.0, 2.0], [0.1, 0.2, 0.3], [1.0, 1.1, 1.2])
+    with pytest.raises(ValueError, match="knots must be strictly increasing"):
+        je.programs.PiecewiseLinear([0.0, 5.0, 5.0], [0.1, 0.2, 0.3], variable="time")
+    with pytest.raises(ValueError, match="mach must be strictly increasing"):
+        je.aero.MachTable([2.0, 1.0], [0.1, 0.2], [1.0, 1.1])
 
 
 def test_traced_bad_input_gives_a_status_not_an_exception():

@@ -97,6 +97,14 @@ def check_range(name: str, value, lo=-np.inf, hi=np.inf, *, lo_open=False, hi_op
     Rule(name, lo, hi, lo_open, hi_open).check(value)
 
 
+def check_increasing(name: str, value) -> None:
+    """Raise ``ValueError`` unless a concrete 1-D ``value`` is strictly increasing (a
+    traced one is not checked); the message names ``name`` and shows the values."""
+    x = concrete_array(value)
+    if x is not None and x.ndim == 1 and not (x[1:] > x[:-1]).all():
+        raise ValueError(f"{name} must be strictly increasing; got {_show(x)}")
+
+
 def _show(arr: np.ndarray) -> str:
     if arr.size <= 6:
         return repr(arr.tolist())

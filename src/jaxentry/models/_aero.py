@@ -27,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
-from ..core._validate import as_float
+from ..core._validate import as_float, check_increasing
 from ..core._validity import finite_leaves
 from ._interpolation import hermite
 
@@ -252,6 +252,7 @@ class Tabulated(AbstractAero):
                 "speeds, lift and drag must be 1-D arrays of one length >= 2; got "
                 f"{self.speeds.shape}, {self.lift.shape}, {self.drag.shape}"
             )
+        check_increasing("speeds", self.speeds)
 
     def __call__(self, condition):
         v = jnp.clip(condition.speed, self.speeds[0], self.speeds[-1])

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..core._validate import Rule, as_float, concrete_array
+from ..core._validate import Rule, as_float, check_increasing, concrete_array
 from ..core._validity import check, finite_leaves
 from ._aero import AbstractAero, FlightCondition
 from ._interpolation import hermite
@@ -33,8 +33,7 @@ def _grid(name: str, x) -> Array:
     if xc is not None:
         if not np.isfinite(xc).all():
             raise ValueError(f"{name} must be finite; got {xc.tolist()}")
-        if not (xc[1:] > xc[:-1]).all():
-            raise ValueError(f"{name} must be strictly increasing; got {xc.tolist()}")
+    check_increasing(name, x)
     return x
 
 

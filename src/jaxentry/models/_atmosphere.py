@@ -20,7 +20,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ..core._validate import Rule, as_float, check_positive, concrete_array
+from ..core._validate import Rule, as_float, check_increasing, check_positive
 from ..core._validity import check, finite_leaves
 from ._interpolation import interval, monotone_slopes, natural_spline_second_derivatives
 
@@ -247,9 +247,7 @@ class Tabulated(AbstractAtmosphere):
                 "altitudes and densities must be 1-D arrays of the same length >= 3; "
                 f"got shapes {h.shape} and {rho.shape}"
             )
-        hc = concrete_array(h)
-        if hc is not None and not (hc[1:] > hc[:-1]).all():
-            raise ValueError("altitudes must be strictly increasing")
+        check_increasing("altitudes", h)
         check_positive("densities", rho, unit="(mass/length^3)")
         y = jnp.log(rho)
         self.altitudes = h

@@ -13,7 +13,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
-from ..core._validate import as_float, concrete_array
+from ..core._validate import as_float, check_increasing
 from ..core._validity import finite_leaves
 from ._atmosphere import AbstractAtmosphere
 from ._interpolation import hermite
@@ -54,9 +54,7 @@ class Perturbed(AbstractAtmosphere):
                 "altitudes must be 1-D with at least 2 nodes and log_factors end in the same "
                 f"length; got shapes {h.shape} and {f.shape}"
             )
-        hc = concrete_array(h)
-        if hc is not None and not (hc[1:] > hc[:-1]).all():
-            raise ValueError("altitudes must be strictly increasing")
+        check_increasing("altitudes", h)
         self.base, self.altitudes, self.log_factors = base, h, f
 
     def validity(self) -> list:

@@ -42,7 +42,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
-from ..core._validate import as_float, concrete_array
+from ..core._validate import as_float, check_increasing, concrete_array
 from ._aero import (
     AbstractAero,
     FlightCondition,
@@ -195,14 +195,12 @@ class PolynomialSchedule(AbstractSchedule):
 
 
 def _check_knots(knots, values, minimum: int):
-    k = concrete_array(knots)
     if knots.ndim != 1 or values.shape != knots.shape or knots.shape[0] < minimum:
         raise ValueError(
             f"knots and values must be 1-D arrays of one length >= {minimum}; got "
             f"{knots.shape} and {values.shape}"
         )
-    if k is not None and not (k[1:] > k[:-1]).all():
-        raise ValueError("knots must be strictly increasing")
+    check_increasing("knots", knots)
 
 
 class PiecewiseLinear(AbstractSchedule):

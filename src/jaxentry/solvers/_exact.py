@@ -17,7 +17,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ..core._status import RUNNING, Status
-from ..core._validate import as_float, check_altitudes, concrete_array
+from ..core._validate import as_float, check_altitudes, check_increasing, concrete_array
 from ..core._validity import check, entry_items, finite_leaves, holds, planet_items, vehicle_items
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
@@ -149,8 +149,7 @@ def _check_inputs(planet, vehicle, entry, altitudes, times, limits: Limits) -> R
                 raise ValueError(f"times must be a non-empty 1-D array; got shape {t.shape}")
             if not np.all(np.isfinite(t)) or np.any(t < 0):
                 raise ValueError("times must be finite and >= 0")
-            if t.size > 1 and not np.all(np.diff(t) > 0):
-                raise ValueError("times must be strictly increasing")
+            check_increasing("times", t)
     return resolved
 
 

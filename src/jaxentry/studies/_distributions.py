@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float, PRNGKeyArray
 
+from ..core._validate import check_increasing
 from ..models._atmosphere import AbstractAtmosphere
 from ..models._atmosphere_perturbed import Perturbed
 
@@ -209,8 +210,7 @@ class DensityProfile(AbstractDistribution):
         h = np.asarray(altitudes, float)
         if h.ndim != 1 or h.shape[0] < 2 or not np.all(np.isfinite(h)):
             raise ValueError(f"DensityProfile altitudes must be >= 2 finite values; got {h}")
-        if not np.all(np.diff(h) > 0):
-            raise ValueError("DensityProfile altitudes must be strictly increasing")
+        check_increasing("DensityProfile altitudes", h)
         d = (h[:, None] - h[None, :]) / self.correlation_length
         k = self.std**2 * np.exp(-0.5 * d * d)
         # jitter for the (numerically) semi-definite squared-exponential kernel
