@@ -21,6 +21,7 @@ import pytest
 
 import jaxentry as je
 from jaxentry import aero
+from jaxentry.studies._corridor import _find_bounds
 
 EARTH = je.planets.EARTH
 H_E, V_E, N_MAX = 120e3, 11000.0, 10.0
@@ -181,6 +182,15 @@ def test_batch_over_ballistic_coefficient_and_speed(entry):
     # residuals are on the feasible side
     assert np.all(np.asarray(c.undershoot_residual[1:]) <= 0)
     assert np.all(np.asarray(c.overshoot_residual[1:]) <= 0)
+    # another batch length padded to the same size (5 and 7 to 8) runs the same compiled
+    # kernel, and each element's bounds are those of the longer batch
+    compiled = _find_bounds._cached._cache_size()
+    five = je.corridor(EARTH, _vehicle(CASES[:5, 1], CASES[:5, 2]), H_E, CASES[:5, 0],
+                       limit_value=N_MAX, tol_deg=TOL, in_axes=(None, 0, 0, 0))  # fmt: skip
+    assert _find_bounds._cached._cache_size() == compiled
+    assert five.overshoot.shape == (5,)
+    for name in ("overshoot", "undershoot", "overshoot_status", "undershoot_roots"):
+        np.testing.assert_array_equal(getattr(five, name), getattr(c, name)[:5], err_msg=name)
 
 
 @pytest.mark.slow

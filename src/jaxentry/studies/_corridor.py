@@ -100,6 +100,7 @@ from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
+from ._padding import pad_rows, padded_length
 from ._processes import gather_chunks, layout
 from ._sweep import batch_mask, split_batch
 
@@ -681,7 +682,18 @@ def corridor(
         per_bound[0] = jnp.stack([jnp.zeros_like(value), value])
     else:
         per_bound[0] = jnp.stack([value, value])
-    gamma, status, resid, roots = _solve_bounds(common, tuple(per_bound), spec, inner_axes)
+    if n is not None:
+        # nearby batch lengths share one compiled kernel: the batch is padded with copies
+        # of its last element up to a few sizes (studies/_padding.py), sliced off below
+        size = padded_length(n)
+        per_bound[0] = pad_rows(per_bound[0], size, axis=1)
+        if inner_axes[0] is not None:
+            common = jtu.tree_map(lambda a, x: x if a is None else pad_rows(x, size),
+                                  inner_axes[0], common, is_leaf=lambda a: a is None)  # fmt: skip
+    found = _solve_bounds(common, tuple(per_bound), spec, inner_axes)
+    if n is not None:
+        found = tuple(x[:, :n] for x in found)
+    gamma, status, resid, roots = found
     return Corridor(
         overshoot=gamma[0],
         undershoot=gamma[1],
