@@ -1,7 +1,7 @@
 """Batch lengths rounded up to a few compiled sizes, and the rows that pad them.
 
 A compiled batched kernel is specialised to its batch length: a corridor of 50 speeds and
-one of 60 would compile twice (about 35 s each on a 2-core CPU). Rounding the length up
+one of 60 would compile twice (25-30 s each on a 2-core CPU). Rounding the length up
 to one of a few sizes lets nearby lengths share one program, at the price of the padded
 rows' work:
 
