@@ -6,9 +6,12 @@ from .models._planets import (
     EARTH_1963,
     EARTH_US76,
     MARS,
+    MARS_GRAM,
     SUTTON_GRAVES_FT_SLUG_PER_SI,
     TITAN,
+    TITAN_GRAM,
     VENUS,
+    VENUS_GRAM,
 )
 
 __doc__ = _impl.__doc__
@@ -18,7 +21,10 @@ __all__ = [
     "EARTH",
     "EARTH_US76",
     "MARS",
+    "MARS_GRAM",
     "VENUS",
+    "VENUS_GRAM",
     "TITAN",
+    "TITAN_GRAM",
     "SUTTON_GRAVES_FT_SLUG_PER_SI",
 ]

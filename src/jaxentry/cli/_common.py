@@ -15,9 +15,13 @@ from .. import planets
 
 PLANETS = {
     "earth": planets.EARTH,
+    "earth_us76": planets.EARTH_US76,
     "mars": planets.MARS,
+    "mars_gram": planets.MARS_GRAM,
     "venus": planets.VENUS,
+    "venus_gram": planets.VENUS_GRAM,
     "titan": planets.TITAN,
+    "titan_gram": planets.TITAN_GRAM,
     "earth_1963": planets.EARTH_1963,
 }
 

@@ -7,6 +7,7 @@ change any field (for example a different atmosphere).
 from __future__ import annotations
 
 from ._atmosphere import Exponential
+from ._gram import mars_gram, titan_gram, venus_gram
 from ._planet import Planet
 from ._us76 import us76
 
@@ -15,8 +16,11 @@ __all__ = [
     "EARTH",
     "EARTH_US76",
     "MARS",
+    "MARS_GRAM",
     "VENUS",
+    "VENUS_GRAM",
     "TITAN",
+    "TITAN_GRAM",
     "SUTTON_GRAVES_FT_SLUG_PER_SI",
 ]
 
@@ -76,6 +80,18 @@ MARS = Planet(
     j2=1.96045e-3,
 )
 
+#: Mars as :data:`MARS` but with the Mars-GRAM 2010 mean atmosphere (0 to 125 km, with
+#: temperature: :func:`jaxentry.atmosphere.mars_gram`) instead of the exponential, which
+#: is 5 times denser at 60 km and 32 times at 100 km.
+MARS_GRAM = Planet(
+    radius=MARS.radius,
+    mu=MARS.mu,
+    atmosphere=mars_gram(),
+    sutton_graves=MARS.sutton_graves,
+    rotation_rate=MARS.rotation_rate,
+    j2=MARS.j2,
+)
+
 #: Venus in SI: mean radius 6051.8 km, GM = 3.24859e14 m^3/s^2, surface density
 #: 65 kg/m^3 and scale height 15.9 km (NASA GSFC Venus Fact Sheet); Sutton-Graves
 #: k = 1.8960e-4 kg^0.5/m for CO2-N2 (Sutton & Graves 1971). A single exponential is a
@@ -91,6 +107,17 @@ VENUS = Planet(
     j2=4.458e-6,
 )
 
+#: Venus as :data:`VENUS` but with the Venus-GRAM 2005 mean atmosphere (VIRA below
+#: 100 km; 0 to 250 km, with temperature: :func:`jaxentry.atmosphere.venus_gram`).
+VENUS_GRAM = Planet(
+    radius=VENUS.radius,
+    mu=VENUS.mu,
+    atmosphere=venus_gram(),
+    sutton_graves=VENUS.sutton_graves,
+    rotation_rate=VENUS.rotation_rate,
+    j2=VENUS.j2,
+)
+
 #: Titan in SI: mean radius 2574.7 km, GM = 8.978e12 m^3/s^2 (NASA GSFC Saturnian
 #: Satellite Fact Sheet), surface density 5.43 kg/m^3 (Huygens HASI, Fulchignoni et al.
 #: 2005) with a 21 km scale height near the surface; Sutton-Graves k = 1.7407e-4
@@ -104,4 +131,15 @@ TITAN = Planet(
     sutton_graves=1.7407e-4,
     rotation_rate=4.5608e-6,
     j2=3.1808e-5,
+)
+
+#: Titan as :data:`TITAN` but with the Titan-GRAM mean atmosphere (0 to 2200 km, with
+#: temperature: :func:`jaxentry.atmosphere.titan_gram`).
+TITAN_GRAM = Planet(
+    radius=TITAN.radius,
+    mu=TITAN.mu,
+    atmosphere=titan_gram(),
+    sutton_graves=TITAN.sutton_graves,
+    rotation_rate=TITAN.rotation_rate,
+    j2=TITAN.j2,
 )
