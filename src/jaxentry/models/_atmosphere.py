@@ -18,9 +18,10 @@ import abc
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ..core._validate import Rule, as_float, check_increasing, check_positive
+from ..core._validate import Rule, as_float, check_increasing, check_positive, concrete_array
 from ..core._validity import check, finite_leaves
 from ._interpolation import interval, monotone_slopes, natural_spline_second_derivatives
 
@@ -249,7 +250,10 @@ class Tabulated(AbstractAtmosphere):
             )
         check_increasing("altitudes", h)
         check_positive("densities", rho, unit="(mass/length^3)")
-        y = jnp.log(rho)
+        # numpy for a concrete table: an eager jnp.log compiles a kernel per table length
+        # (about 40 ms each, paid at import by the tabulated presets)
+        rho_c = concrete_array(rho)
+        y = jnp.log(rho) if rho_c is None else jnp.asarray(np.log(rho_c))
         self.altitudes = h
         self.log_density = y
         self.second_derivative = natural_spline_second_derivatives(h, y)
