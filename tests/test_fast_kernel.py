@@ -91,7 +91,7 @@ def _both(h, v, g, ld, beta):
     return fast, ref
 
 
-def _assert_metrics_agree(fast, ref, rtol=1e-9):
+def _assert_metrics_agree(fast, ref, rtol=1e-9, place_rtol=1e-9):
     np.testing.assert_array_equal(fast.status, ref.status)
     done = np.asarray(ref.complete) | ~np.asarray(ref.ok)
     assert np.all(np.asarray(fast.complete) == np.asarray(ref.ok))
@@ -110,7 +110,8 @@ def _assert_metrics_agree(fast, ref, rtol=1e-9):
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b), err_msg=name)
         ok = ~np.isnan(b) & (exact if name in PEAK_PLACES + PEAK_VALUES else True)
         ok &= done if name in EXTREMA else True
-        np.testing.assert_allclose(a[ok], b[ok], rtol=rtol, atol=floor, err_msg=name)
+        tol = place_rtol if name in PEAK_PLACES else rtol
+        np.testing.assert_allclose(a[ok], b[ok], rtol=tol, atol=floor, err_msg=name)
 
 
 _BATCH = 8
@@ -124,13 +125,10 @@ _entries = st.tuples(
 
 
 @pytest.mark.slow
-# A non-strict xfail could not fail, and cost 76 s of the suite: skipped until the gap is
-# closed (issue 8), then run again as a plain test.
-@pytest.mark.skip(
-    reason="open gap (issue 8): under hypothesis's CI profile a 152 km, 8,041 m/s, -1 deg "
-    "entry differs between the kernels beyond 1e-9 (not yet diagnosed; the fast kernel is "
-    "opt-in)",
-)
+# Skipped (issue 8) until two things were diagnosed: the peaks' places (below), and an
+# entry climbing at the exit altitude, which the kernels ended differently (the fast one
+# by its first step's end, the diffrax path by an event search that could miss a short
+# climb and fall within one step); both now end it at t = 0 as a skip-out.
 @settings(
     max_examples=6,
     deadline=None,
@@ -141,7 +139,14 @@ _entries = st.tuples(
 def test_metrics_agree_with_the_diffrax_path_on_random_entries(batch):
     h, v, g, ld, beta = (jnp.asarray(x) for x in batch)
     fast, ref = _both(h, v, jnp.deg2rad(g), ld, beta)
-    _assert_metrics_agree(fast, ref)
+    # The peaks' values at 1e-9, their places at 1e-3: at a maximum the value is flat, so
+    # the place is ill-conditioned (a value known to eps places it to O(sqrt(eps))). On
+    # shallow near-circular passes the heat-rate peak sits at a high periapsis where the
+    # altitude, and so the heat rate, barely changes for seconds: there the two kernels'
+    # peak values agreed within 1e-9 while their places differed by up to 1.0e-7 in speed
+    # and 1.1e-4 in time (0.034 s of 304 s), each root-found to 1e-11 on a condition of
+    # small slope.
+    _assert_metrics_agree(fast, ref, place_rtol=1e-3)
 
 
 @pytest.mark.slow
@@ -361,3 +366,31 @@ def test_kernel_choice_and_errors():
         kernel="diffrax",
     )  # fmt: skip
     assert int(m.status) == je.Status.HIT_FLOOR
+
+
+@pytest.mark.parametrize("options", [FAST, DIFFRAX], ids=["fast", "diffrax"])
+def test_an_entry_climbing_at_the_exit_altitude_skips_out_at_once(options):
+    # by the definition of the exit altitude (the flight ends climbing through it; by
+    # default it is the entry altitude): a short suborbital climb that falls back within
+    # seconds (which the diffrax path's event search used to miss), a tiny climb (which
+    # the fast kernel used to miss), a plain climb-out; level and descending entries fly
+    h = jnp.array([161518.0, 60e3, 120e3, 120e3, 120e3])
+    v = jnp.array([3170.3, 2000.0, 7800.0, 7800.0, 7800.0])
+    g = jnp.deg2rad(jnp.array([0.327, 1e-9, 1.0, 0.0, -1.0]))
+    veh = _vehicle(0.3, 100.0)
+
+    @jax.jit
+    def run(h, v, g):
+        return jax.vmap(lambda *a: je.metrics(EARTH, veh, je.EntryState(*a), options=options))(
+            h, v, g
+        )
+
+    m = run(h, v, g)
+    status = np.asarray(m.status)
+    np.testing.assert_array_equal(status[:3], je.Status.SKIPPED_OUT)
+    np.testing.assert_array_equal(np.asarray(m.time_of_flight)[:3], 0.0)
+    np.testing.assert_array_equal(np.asarray(m.final_altitude)[:3], np.asarray(h)[:3])
+    np.testing.assert_array_equal(np.asarray(m.n_skips)[:3], 1)
+    assert np.all(np.asarray(m.ok))
+    assert np.all(status[3:] == je.Status.HIT_FLOOR)
+    assert np.all(np.asarray(m.time_of_flight)[3:] > 100.0)

@@ -180,6 +180,11 @@ def fly_fast(
         return watch, event
 
     status0 = jnp.where(ok, RUNNING, Status.INVALID_INPUT)
+    # an entry at (or above) the exit altitude that is climbing leaves at once (a skip-out
+    # at t = 0, nothing integrated), as on the diffrax path: the first step's end alone
+    # would decide it otherwise (above the exit altitude or, for a tiny climb, back below)
+    leaves = ok & (y0[0] >= r_exit) & (y0[2] > 0)
+    status0 = jnp.where(leaves, Status.SKIPPED_OUT, status0)
     kind, checkpoints = loop_kind(opts.adjoint, opts.max_events + 1)
     t_end, y_end, status, last_anchor, w, _ = integrate(
         vf,
@@ -207,6 +212,9 @@ def fly_fast(
     t_cut = last.t0 + theta_end * last.h
     y_end = jnp.where(ended, y_cut, y_end)
     t_end = jnp.where(ended, t_cut, t_end)
+    y_end = jnp.where(leaves, y0, y_end)
+    t_end = jnp.where(leaves, 0.0, t_end)
+    status = jnp.where(leaves, Status.SKIPPED_OUT, status)
     status = jnp.where(ok & ~jnp.all(jnp.isfinite(y_end)), Status.NONFINITE, status)
     good = jnp.isin(status, jnp.asarray(NORMAL_END)) & ok
 

@@ -204,16 +204,22 @@ def fly_diffrax(
         model,
         opts.equations,
     )
+    # An entry at (or above) the exit altitude that is climbing leaves at once: a skip-out
+    # at t = 0, as the fast kernel finds it (and, climbing, counted as one skip). The event
+    # search could otherwise miss it, when the first step spans a short climb and the fall
+    # back below the exit altitude (a sign change and its reversal inside one step).
+    leaves = ok & (y0[0] >= args.r_exit) & (y0[2] > 0)
     rates0 = _aero_rates(0.0, y0, problem)
     acc0 = _Acc(
         load=jnp.stack([rates0[0], 0.0, y0[0], y0[1]]),
         heat=jnp.stack([rates0[1], 0.0, y0[0], y0[1]]),
         rmin=jnp.stack([y0[0], y0[1]]),
         apex_max=jnp.asarray(-jnp.inf),
-        seen_peri=jnp.asarray(False),
+        seen_peri=leaves,
         n_apex=jnp.asarray(0),
     )
     status0 = jnp.where(ok, _RUNNING, Status.INVALID_INPUT)
+    status0 = jnp.where(leaves, Status.SKIPPED_OUT, status0)
     n_seg = opts.max_events + 1
 
     def body(carry, k):

@@ -70,7 +70,9 @@ class Limits(eqx.Module):
         floor_altitude: the flight ends descending through this altitude [length]
             (default 0, the ground).
         exit_altitude: the flight ends climbing through this altitude [length] (default:
-            the interface altitude): a skip-out. ``solve_exact``'s ``skip_altitude``.
+            the interface altitude): a skip-out. ``solve_exact``'s ``skip_altitude``. In
+            ``metrics``, an entry at or above it that is climbing ends at once (a skip-out
+            at time 0).
         interface_altitude: the top of the atmosphere for capture [length] (default: the
             entry altitude); climbing back above it is a skip. Read by ``metrics``.
         min_speed: the flight ends below this speed [length/time] (default 1e-3 of the
