@@ -8,24 +8,15 @@ Mars-GRAM 2010, Venus-GRAM 2005 and Titan-GRAM, shipped as ``jaxentry/data/*_gra
 
 from __future__ import annotations
 
-import csv
 import functools
-import importlib.resources
 
 import jax
 import numpy as np
 
 from ._atmosphere import Tabulated
+from ._us76 import read_data_table
 
 __all__ = ["mars_gram", "venus_gram", "titan_gram"]
-
-_COLUMNS = {
-    "altitude_m": "altitude",
-    "temperature_K": "temperature",
-    "pressure_Pa": "pressure",
-    "density_kg_m3": "density",
-    "speed_of_sound_m_s": "speed_of_sound",
-}
 
 
 @functools.cache
@@ -35,16 +26,7 @@ def gram_table(body: str) -> dict[str, np.ndarray]:
     [kg/m^3], ``speed_of_sound`` [m/s] (GRAM's own columns; read-only numpy arrays)."""
     if body not in ("mars", "venus", "titan"):
         raise ValueError(f"body must be 'mars', 'venus' or 'titan'; got {body!r}")
-    src = importlib.resources.files("jaxentry").joinpath(f"data/{body}_gram.csv")
-    with src.open() as fh:
-        rows = list(csv.reader(line for line in fh if not line.startswith("#")))
-    header, body_rows = rows[0], np.array(rows[1:], dtype=float)
-    table = {}
-    for k, column in enumerate(header):
-        values = np.ascontiguousarray(body_rows[:, k])
-        values.setflags(write=False)
-        table[_COLUMNS[column]] = values
-    return table
+    return read_data_table(f"{body}_gram.csv")
 
 
 def gas_properties(body: str) -> tuple[float, float]:

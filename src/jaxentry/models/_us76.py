@@ -19,22 +19,37 @@ from ._atmosphere import Tabulated
 __all__ = ["us76"]
 
 
-@functools.lru_cache(maxsize=1)
-def _us76_table() -> dict[str, np.ndarray]:
-    """The shipped U.S. Standard Atmosphere 1976 table, read once: ``altitude`` [m],
-    ``temperature`` [K], ``pressure`` [Pa], ``density`` [kg/m^3] (read-only numpy arrays)."""
-    src = importlib.resources.files("jaxentry").joinpath("data/us76.csv")
+#: Column names of the shipped tables (``data/*.csv``) -> the keys the readers return.
+_COLUMNS = {
+    "altitude_m": "altitude",
+    "temperature_K": "temperature",
+    "pressure_Pa": "pressure",
+    "density_kg_m3": "density",
+    "speed_of_sound_m_s": "speed_of_sound",
+}
+
+
+def read_data_table(filename: str) -> dict[str, np.ndarray]:
+    """A table shipped in ``jaxentry/data`` (``#`` lines are its header of provenance),
+    as read-only numpy arrays keyed by :data:`_COLUMNS` (the U.S. Standard Atmosphere
+    here, the GRAM profiles in ``_gram.py``)."""
+    src = importlib.resources.files("jaxentry").joinpath(f"data/{filename}")
     with src.open() as fh:
         rows = list(csv.reader(line for line in fh if not line.startswith("#")))
     header, body = rows[0], np.array(rows[1:], dtype=float)
-    names = {"altitude_m": "altitude", "temperature_K": "temperature"}
-    names |= {"pressure_Pa": "pressure", "density_kg_m3": "density"}
     table = {}
     for k, column in enumerate(header):
         values = np.ascontiguousarray(body[:, k])
         values.setflags(write=False)
-        table[names[column]] = values
+        table[_COLUMNS[column]] = values
     return table
+
+
+@functools.lru_cache(maxsize=1)
+def _us76_table() -> dict[str, np.ndarray]:
+    """The shipped U.S. Standard Atmosphere 1976 table, read once: ``altitude`` [m],
+    ``temperature`` [K], ``pressure`` [Pa], ``density`` [kg/m^3] (read-only numpy arrays)."""
+    return read_data_table("us76.csv")
 
 
 @functools.lru_cache(maxsize=1)
