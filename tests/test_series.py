@@ -373,3 +373,51 @@ def test_bad_input_raises():
         jaxentry.solve_series(
             eqx.tree_at(lambda p: p.atmosphere, planet, tab), vehicle, entry, altitudes=alts
         )
+
+
+# -- several orders from one expansion -------------------------------------------------------
+@pytest.mark.parametrize(
+    "vehicle, entry, alts",
+    [  # Table 4 (C_L a polynomial in density and speed); a shallow lifting entry that skips
+        (paper.case(4)[1], paper.ENTRY, paper.case(4)[3]),
+        pytest.param(
+            jaxentry.Vehicle(1.0, Constant(0.6, 0.4)),
+            EntryState.from_degrees(300e3, 30e3, -1.0),
+            np.linspace(300e3, 200e3, 11),
+            marks=pytest.mark.slow,
+        ),
+    ],
+    ids=["case4", "skip"],
+)
+def test_orders_from_one_expansion_equal_each_order_solved_alone(vehicle, entry, alts):
+    # in the skip, the status and the point where the outputs stop are per order
+    planet = paper_case(1)[0]
+    orders = (3, 1, 6, 2)
+    together = jaxentry.solve_series_orders(planet, vehicle, entry, altitudes=alts, orders=orders)
+    assert len(together) == len(orders)
+    statuses = set()
+    for k, tr in zip(orders, together, strict=True):
+        alone = jaxentry.solve_series(planet, vehicle, entry, altitudes=alts, order=k, nodes=48)
+        assert int(tr.status) == int(alone.status)
+        np.testing.assert_array_equal(np.asarray(tr.reached), np.asarray(alone.reached))
+        for name in ("speed", "flight_path_angle", "time", "downrange", "heat_integral"):
+            a, b = np.asarray(getattr(tr, name)), np.asarray(getattr(alone, name))
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=0, err_msg=f"{name}, order {k}")
+        np.testing.assert_allclose(
+            np.asarray(tr.diagnostics.speed_truncation),
+            np.asarray(alone.diagnostics.speed_truncation),
+            rtol=1e-9,
+            atol=1e-9,
+        )
+        statuses.add(int(tr.status))
+    if entry is paper.ENTRY:
+        assert statuses == {Status.REACHED}
+    else:
+        assert Status.SERIES_INVALID in statuses
+
+
+@pytest.mark.parametrize("orders", [(), (0, 2), (2, 2.5), (True,), 3])
+def test_orders_are_checked(orders):
+    planet, vehicle, entry, alts = paper.case(1)
+    with pytest.raises(ValueError, match="orders"):
+        jaxentry.solve_series_orders(planet, vehicle, entry, altitudes=alts, orders=orders)

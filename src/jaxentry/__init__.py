@@ -49,7 +49,14 @@ from .solvers._metrics import (
 )
 from .solvers._metrics_result import Metrics3D
 from .solvers._options import SolverOptions
-from .solvers._series import PaperTerms, SeriesTerms, series_terms, series_terms_paper, solve_series
+from .solvers._series import (
+    PaperTerms,
+    SeriesTerms,
+    series_terms,
+    series_terms_paper,
+    solve_series,
+    solve_series_orders,
+)
 from .solvers._trajectory import SeriesDiagnostics, Trajectory
 from .solvers._trajectory_3d import Trajectory3D
 from .studies._corridor import Corridor, CorridorLimit, corridor
@@ -141,6 +148,7 @@ __all__ = [
     "metrics",
     "solve_exact",
     "solve_series",
+    "solve_series_orders",
     "series_terms",
     "series_terms_paper",
     "SeriesTerms",

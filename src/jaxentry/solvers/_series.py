@@ -59,6 +59,7 @@ from ._trajectory import SeriesDiagnostics, Trajectory
 
 __all__ = [
     "solve_series",
+    "solve_series_orders",
     "series_terms",
     "series_terms_paper",
     "SeriesTerms",
@@ -325,9 +326,52 @@ def solve_series(
     ``solve_series`` works under ``jax.jit``, ``jax.vmap`` (over entry states, vehicles,
     planets' leaves) and ``jax.grad`` / ``jax.jacfwd``.
     """
+    problem, opts = _checked(
+        planet, vehicle, entry, altitudes, order, equations, nodes, min_sin_theta, max_eps_rho
+    )
+    return _solve(problem, as_float(altitudes), opts)
+
+
+def solve_series_orders(
+    planet: Planet,
+    vehicle: Vehicle,
+    entry: EntryState,
+    *,
+    altitudes: Float[ArrayLike, " n"],
+    orders: tuple[int, ...] | list[int],
+    equations: str = "reduced",
+    nodes: int | None = None,
+    min_sin_theta: float = 1e-2,
+    max_eps_rho: float = 0.1,
+) -> tuple[Trajectory, ...]:
+    """The series solution at several ``orders`` from one expansion, one
+    :class:`~jaxentry.Trajectory` per order (in the order given).
+
+    The terms are expanded once, to the highest order, and each order's trajectory is
+    its partial sum: one compiled program instead of one per order (the ``jaxentry
+    paper`` command's order-2 and higher-order columns). Each equals
+    :func:`solve_series` at that order with the same ``nodes`` to round-off; ``nodes``
+    defaults to :func:`default_nodes` of the highest order. The other arguments, the
+    outputs and the errors are those of :func:`solve_series`.
+    """
+    orders = tuple(orders) if isinstance(orders, list | tuple) else orders
+    if not isinstance(orders, tuple) or not orders:
+        raise ValueError(f"orders must be a non-empty tuple of ints >= 1; got {orders!r}")
+    for k in orders:
+        if not isinstance(k, int | np.integer) or isinstance(k, bool) or k < 1:
+            raise ValueError(f"orders must hold ints >= 1; got {k!r} in {orders!r}")
+    top = int(max(orders))
+    problem, opts = _checked(
+        planet, vehicle, entry, altitudes, top, equations, nodes, min_sin_theta, max_eps_rho
+    )
+    return _solve_orders(problem, as_float(altitudes), opts, tuple(int(k) for k in orders))
+
+
+def _checked(planet, vehicle, entry, altitudes, order, equations, nodes, min_sin, max_eps_rho):
+    """The problem and the series options, after every concrete input check."""
     nodes = default_nodes(order) if nodes is None else nodes
     _check_inputs(vehicle, entry, altitudes, order, equations, nodes)
-    for name, val in (("min_sin_theta", min_sin_theta), ("max_eps_rho", max_eps_rho)):
+    for name, val in (("min_sin_theta", min_sin), ("max_eps_rho", max_eps_rho)):
         if not isinstance(val, int | float) or not np.isfinite(val) or val < 0:
             raise ValueError(f"{name} must be a finite float >= 0; got {val!r}")
     problem = EntryProblem(planet, vehicle, entry)
@@ -336,20 +380,39 @@ def solve_series(
         order=int(order),
         equations=equations,
         nodes=int(nodes),
-        min_sin_theta=float(min_sin_theta),
+        min_sin_theta=float(min_sin),
         max_eps_rho=float(max_eps_rho),
     )
-    return _solve(problem, as_float(altitudes), opts)
+    return problem, opts
 
 
 @eqx.filter_jit
 def _solve(problem: EntryProblem, alts, opts: SeriesOptions) -> Trajectory:
+    problem, ok, s, terms = _expansion(problem, alts, opts)
+    return _trajectory(problem, alts, ok, s, terms, opts)
+
+
+@eqx.filter_jit
+def _solve_orders(
+    problem: EntryProblem, alts, opts: SeriesOptions, orders: tuple[int, ...]
+) -> tuple[Trajectory, ...]:
+    problem, ok, s, terms = _expansion(problem, alts, opts)
+    return tuple(_trajectory(problem, alts, ok, s, terms[: k + 1], opts) for k in orders)
+
+
+def _expansion(problem: EntryProblem, alts, opts: SeriesOptions):
+    """(the sanitised problem, input ok, s at the outputs, the terms y_0 .. y_order)."""
     ok = _input_ok(problem, alts)
     problem = _sanitise(problem, ok)
-    eps = problem.eps
     s = jnp.where(ok, _log_density_ratio(problem, alts), 0.0)
-    terms = _expand(problem, eps, s, opts.order, opts.equations, opts.nodes)
-    powers = eps ** jnp.arange(opts.order + 1)
+    terms = _expand(problem, problem.eps, s, opts.order, opts.equations, opts.nodes)
+    return problem, ok, s, terms
+
+
+def _trajectory(problem: EntryProblem, alts, ok, s, terms, opts: SeriesOptions) -> Trajectory:
+    """The trajectory of the partial sum of ``terms`` (its order: ``len(terms) - 1``)."""
+    eps = problem.eps
+    powers = eps ** jnp.arange(terms.shape[0])
     y = jnp.einsum("k,knc->nc", powers, terms)
     last = powers[-1] * terms[-1]
     c = y[:, 1]
