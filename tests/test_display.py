@@ -143,6 +143,43 @@ def test_trajectory_table_is_one_row_per_output_point():
     assert len(finals) == 6 and "final_speed" in finals and "altitude" not in finals
 
 
+def _trajectory_3d(batch: tuple, n: int, mach: bool) -> je.Trajectory3D:
+    fields = {f.name for f in dataclasses.fields(je.Trajectory3D)} - {"reached", "status", "mach"}
+    values = {
+        name: rng.normal(size=batch if name.startswith("final_") else (*batch, n))
+        for name in fields
+    }
+    return je.Trajectory3D(
+        **values,
+        reached=rng.random((*batch, n)) < 0.5,
+        status=rng.choice([0, 2], size=batch).astype(np.int32),
+        mach=rng.normal(size=(*batch, n)) if mach else None,
+    )
+
+
+@pytest.mark.parametrize("mach", [False, True])
+def test_trajectory_3d_table_repr_and_summary(mach):
+    pytest.importorskip("pandas")
+    tr = _trajectory_3d((3,), 5, mach)
+    df = tr.to_pandas()
+    assert len(df) == 15 and ("mach" in df) == mach
+    for name in ("crossrange", "latitude", "heading", "dynamic_pressure"):
+        np.testing.assert_array_equal(df[name].to_numpy(), np.asarray(getattr(tr, name)).ravel())
+    np.testing.assert_allclose(df["flight_path_angle_deg"], np.rad2deg(df["flight_path_angle"]))
+    row = df.iloc[2 * 5 + 3]  # trajectory 2, point 3
+    assert (row["trajectory"], row["point"]) == (2, 3)
+    assert row["status_name"] == je.Status(int(tr.status[2])).name
+    assert set(tr.final_states()) >= {"final_crossrange", "status_name"}
+    text = repr(tr)
+    assert text.startswith("Trajectory3D(") and "crossrange=" in text
+    assert je.Status(int(tr.status[0])).name in text
+    counts = {
+        name: int(np.sum(tr.status == code)) for code, name in ((0, "REACHED"), (2, "HIT_FLOOR"))
+    }
+    expected = ", ".join(f"{k}: {v}" for k, v in counts.items() if v)
+    assert tr.summary() == f"Trajectory3D(3 trajectories; {expected})"
+
+
 def test_corridor_repr_and_table_show_degrees_and_status_names():
     c = je.Corridor(
         overshoot=np.deg2rad([-5.0, np.nan]),

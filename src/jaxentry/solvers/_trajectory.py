@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import abc
+
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
@@ -10,7 +12,7 @@ from jaxtyping import Array, Bool, Float, Int
 from ..core._display import result_repr, table_columns, to_pandas
 from ..core._status import Status, status_message
 
-__all__ = ["Trajectory", "SeriesDiagnostics"]
+__all__ = ["AbstractTrajectory", "Trajectory", "SeriesDiagnostics"]
 
 
 class SeriesDiagnostics(eqx.Module):
@@ -33,7 +35,69 @@ class SeriesDiagnostics(eqx.Module):
     valid: Bool[Array, "*batch n"]
 
 
-class Trajectory(eqx.Module):
+class AbstractTrajectory(eqx.Module):
+    """What every trajectory type shares (:class:`Trajectory`,
+    :class:`~jaxentry.Trajectory3D`): degrees, status names, the printed form and the
+    tables. A subclass has the fields ``altitude``, ``flight_path_angle``, ``reached``
+    and ``status`` (and ``final_*``), and names its per-point fields."""
+
+    @abc.abstractmethod
+    def _point_fields(self) -> tuple[str, ...]:
+        """The per-point fields, in table order."""
+
+    @property
+    def flight_path_angle_deg(self) -> Float[Array, "*batch n"]:
+        """Flight-path angle in degrees, negative below the horizontal."""
+        return jnp.rad2deg(self.flight_path_angle)
+
+    @property
+    def ok(self) -> Bool[Array, "*batch"]:
+        """True where the status is REACHED."""
+        return self.status == Status.REACHED
+
+    def status_message(self) -> str | list:
+        """Readable message(s) for ``status``."""
+        return status_message(self.status)
+
+    def summary(self) -> str:
+        """A short human-readable summary (counts per status for a batch)."""
+        st = np.asarray(self.status).ravel()
+        parts = [f"{Status(int(code)).name}: {int((st == code).sum())}" for code in np.unique(st)]
+        return f"{type(self).__name__}({st.size} trajectories; " + ", ".join(parts) + ")"
+
+    def __repr__(self) -> str:
+        """Values for a small batch (statuses by name), a summary for a large one."""
+        return result_repr(self, vocabularies={"status": Status}, batch_field="status")
+
+    def to_pandas(self):
+        """A long ``pandas.DataFrame``: one row per output point of each trajectory.
+
+        Columns ``trajectory`` (flat index into the batch), ``point`` (output index),
+        the per-point state fields, ``flight_path_angle_deg``, ``reached``, and the
+        trajectory's ``status`` / ``status_name``. Needs the ``tables`` extra.
+        """
+        n = np.shape(self.altitude)[-1]
+        size = int(np.prod(np.shape(self.status), dtype=int))
+        cols = {
+            "trajectory": np.repeat(np.arange(size), n),
+            "point": np.tile(np.arange(n), size),
+        }
+        for key in self._point_fields():
+            cols[key] = np.asarray(getattr(self, key)).reshape(-1)
+        cols["flight_path_angle_deg"] = np.rad2deg(cols["flight_path_angle"])
+        cols["reached"] = np.asarray(self.reached).reshape(-1)
+        per = table_columns(self, vocabularies={"status": Status}, batch_field="status")
+        for key in ("status", "status_name"):
+            cols[key] = np.repeat(per[key], n)
+        return to_pandas(cols)
+
+    def final_states(self):
+        """A ``pandas.DataFrame`` of the end states, one row per trajectory (``tables``)."""
+        cols = table_columns(self, vocabularies={"status": Status}, batch_field="status")
+        return to_pandas(cols)
+
+
+class Trajectory(AbstractTrajectory):
     """States at the requested outputs, in the user's units.
 
     Attributes:
@@ -67,60 +131,10 @@ class Trajectory(eqx.Module):
     final_downrange: Float[Array, "*batch"]
     diagnostics: SeriesDiagnostics | None = None
 
-    @property
-    def flight_path_angle_deg(self) -> Float[Array, "*batch n"]:
-        """Flight-path angle in degrees, negative below the horizontal."""
-        return jnp.rad2deg(self.flight_path_angle)
+    def _point_fields(self) -> tuple[str, ...]:
+        return ("altitude", "speed", "flight_path_angle", "time", "downrange", "heat_integral")
 
     @property
     def theta_deg(self) -> Float[Array, "*batch n"]:
         """The paper's theta in degrees (below the horizontal, = -flight_path_angle)."""
         return -jnp.rad2deg(self.flight_path_angle)
-
-    @property
-    def ok(self) -> Bool[Array, "*batch"]:
-        """True where the status is REACHED."""
-        return self.status == Status.REACHED
-
-    def status_message(self) -> str | list:
-        """Readable message(s) for ``status``."""
-        return status_message(self.status)
-
-    def summary(self) -> str:
-        """A short human-readable summary (counts per status for a batch)."""
-        st = np.asarray(self.status).ravel()
-        parts = [f"{Status(int(code)).name}: {int((st == code).sum())}" for code in np.unique(st)]
-        return f"Trajectory({st.size} trajectories; " + ", ".join(parts) + ")"
-
-    def __repr__(self) -> str:
-        """Values for a small batch (statuses by name), a summary for a large one."""
-        return result_repr(self, vocabularies={"status": Status}, batch_field="status")
-
-    def to_pandas(self):
-        """A long ``pandas.DataFrame``: one row per output point of each trajectory.
-
-        Columns ``trajectory`` (flat index into the batch), ``point`` (output index),
-        the state fields, ``reached``, ``flight_path_angle_deg``, and the trajectory's
-        ``status`` / ``status_name``. Needs the ``tables`` extra.
-        """
-        n = np.shape(self.altitude)[-1]
-        batch = np.shape(self.status)
-        size = int(np.prod(batch, dtype=int))
-        cols = {
-            "trajectory": np.repeat(np.arange(size), n),
-            "point": np.tile(np.arange(n), size),
-        }
-        for key in ("altitude", "speed", "flight_path_angle", "time", "downrange"):
-            cols[key] = np.asarray(getattr(self, key)).reshape(-1)
-        cols["heat_integral"] = np.asarray(self.heat_integral).reshape(-1)
-        cols["flight_path_angle_deg"] = np.rad2deg(cols["flight_path_angle"])
-        cols["reached"] = np.asarray(self.reached).reshape(-1)
-        per = table_columns(self, vocabularies={"status": Status}, batch_field="status")
-        for key in ("status", "status_name"):
-            cols[key] = np.repeat(per[key], n)
-        return to_pandas(cols)
-
-    def final_states(self):
-        """A ``pandas.DataFrame`` of the end states, one row per trajectory (``tables``)."""
-        cols = table_columns(self, vocabularies={"status": Status}, batch_field="status")
-        return to_pandas(cols)

@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import equinox as eqx
 import jax.numpy as jnp
-import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
-from ..core._display import result_repr, table_columns, to_pandas
-from ..core._status import Status, status_message
+from ._trajectory import AbstractTrajectory
 
 __all__ = ["Trajectory3D"]
 
@@ -28,7 +25,7 @@ POINT_FIELDS = (
 )
 
 
-class Trajectory3D(eqx.Module):
+class Trajectory3D(AbstractTrajectory):
     """States of a 3-DOF solve at the requested outputs, in the user's units.
 
     Every field of :class:`~jaxentry.Trajectory` is here with the same meaning and
@@ -78,10 +75,8 @@ class Trajectory3D(eqx.Module):
     final_crossrange: Float[Array, "*batch"]
     mach: Float[Array, "*batch n"] | None = None
 
-    @property
-    def flight_path_angle_deg(self) -> Float[Array, "*batch n"]:
-        """Flight-path angle in degrees, negative below the horizontal."""
-        return jnp.rad2deg(self.flight_path_angle)
+    def _point_fields(self) -> tuple[str, ...]:
+        return POINT_FIELDS + (("mach",) if self.mach is not None else ())
 
     @property
     def latitude_deg(self) -> Float[Array, "*batch n"]:
@@ -97,38 +92,3 @@ class Trajectory3D(eqx.Module):
     def heading_deg(self) -> Float[Array, "*batch n"]:
         """Heading in degrees, clockwise from north."""
         return jnp.rad2deg(self.heading)
-
-    @property
-    def ok(self) -> Bool[Array, "*batch"]:
-        """True where the status is REACHED."""
-        return self.status == Status.REACHED
-
-    def status_message(self) -> str | list:
-        """Readable message(s) for ``status``."""
-        return status_message(self.status)
-
-    def __repr__(self) -> str:
-        """Values for a small batch (statuses by name), a summary for a large one."""
-        return result_repr(self, vocabularies={"status": Status}, batch_field="status")
-
-    def to_pandas(self):
-        """A long ``pandas.DataFrame``, one row per output point of each trajectory, as
-        :meth:`jaxentry.Trajectory.to_pandas` with the lateral columns. Needs ``tables``."""
-        n = np.shape(self.altitude)[-1]
-        size = int(np.prod(np.shape(self.status), dtype=int))
-        cols = {
-            "trajectory": np.repeat(np.arange(size), n),
-            "point": np.tile(np.arange(n), size),
-        }
-        for key in POINT_FIELDS + (("mach",) if self.mach is not None else ()):
-            cols[key] = np.asarray(getattr(self, key)).reshape(-1)
-        cols["reached"] = np.asarray(self.reached).reshape(-1)
-        per = table_columns(self, vocabularies={"status": Status}, batch_field="status")
-        for key in ("status", "status_name"):
-            cols[key] = np.repeat(per[key], n)
-        return to_pandas(cols)
-
-    def final_states(self):
-        """A ``pandas.DataFrame`` of the end states, one row per trajectory (``tables``)."""
-        cols = table_columns(self, vocabularies={"status": Status}, batch_field="status")
-        return to_pandas(cols)
