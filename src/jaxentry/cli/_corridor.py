@@ -15,7 +15,8 @@ from ..models._vehicle import Vehicle
 from ..plot import corridor_plot
 from ..studies._corridor import KINDS, LIMITS, corridor
 from . import _checks as check
-from ._common import PLANETS, HelpFormatter, apply_config, note, planet, pyplot, units
+from ._common import HelpFormatter, apply_config, note, planet, pyplot, units
+from ._flags import add_planet_flags, add_rtol_flag, add_vehicle_flags, check_shared
 from ._model import add_model_flags, model_setup
 from ._output import render
 
@@ -29,22 +30,13 @@ def register(sub) -> None:
         "flight-path angle for every entry speed, L/D and limit (or target apoapsis); writes "
         "CSV or JSON and a figure.",
     )
-    p.add_argument("--config", help="TOML file with any of these options (flags win)")
-    p.add_argument("--planet", default="earth", choices=sorted(PLANETS),
-                   help="planet preset (SI units; earth_1963 is ft-slug-s)")  # fmt: skip
-    p.add_argument(
-        "--altitude", type=float, default=120e3, help="interface altitude (m; ft for earth_1963)"
-    )
+    add_planet_flags(p, altitude="interface altitude")
     p.add_argument("--speeds", type=float, nargs=3, default=[10000.0, 12000.0, 3],
                    metavar=("MIN", "MAX", "N"),
                    help="N entry speeds from MIN to MAX (m/s; ft/s for earth_1963)")  # fmt: skip
     p.add_argument("--lift-to-drag", type=float, nargs="+", default=[0.3],
                    help="one or several L/D magnitudes, >= 0")  # fmt: skip
-    p.add_argument("--ballistic-coefficient", type=float, default=100.0,
-                   help="m / (C_D A) (kg/m^2; slug/ft^2 for earth_1963)")  # fmt: skip
-    p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
-    p.add_argument("--nose-radius", type=float, default=0.5,
-                   help="for the heat limits (m; ft for earth_1963)")  # fmt: skip
+    add_vehicle_flags(p)
     p.add_argument("--kind", choices=KINDS, default="entry", help="corridor kind")
     p.add_argument("--limit", choices=LIMITS, default="load_factor",
                    help="the undershoot's limit (kind entry)")  # fmt: skip
@@ -55,7 +47,7 @@ def register(sub) -> None:
                    help="one or several exit apoapsis altitudes (kind aerocapture)")  # fmt: skip
     add_model_flags(p, bank=False)
     p.add_argument("--tol-deg", type=float, default=1e-6, help="bound tolerance [deg]")
-    p.add_argument("--rtol", type=float, default=1e-9, help="solver relative tolerance")
+    add_rtol_flag(p, 1e-9)
     p.add_argument("--output", default="corridor.csv", help=".csv or .json path")
     p.add_argument("--figure", default=None, help="PNG path: corridor against speed")
     p.set_defaults(func=run, parser=p)
@@ -64,16 +56,11 @@ def register(sub) -> None:
 def _check(args) -> None:
     """Every argument, by flag name, before anything compiles."""
     u = units(args.planet)
-    check.positive("--altitude", args.altitude, u["length"])
+    check_shared(args, u)
     for x in args.lift_to_drag:
         check.within("--lift-to-drag", x, 0.0, 10.0, "the lift magnitude; the corridor flies "
                      "it down for the overshoot and up for the undershoot")  # fmt: skip
-    check.positive("--ballistic-coefficient", args.ballistic_coefficient,
-                   f"{u['mass']}/{u['length']}^2")  # fmt: skip
-    check.positive("--drag-coefficient", args.drag_coefficient)
-    check.positive("--nose-radius", args.nose_radius, u["length"])
     check.positive("--tol-deg", args.tol_deg, "deg")
-    check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     if args.kind == "entry":
         if args.limit_value is None:
             if args.limit != "load_factor":

@@ -21,7 +21,8 @@ from ..studies._distributions import DensityProfile, Normal, TruncatedNormal, Un
 from ..studies._monte_carlo import monte_carlo
 from . import _checks as check
 from ._cluster import add_stream_flags, check_stream_flags, join_cluster
-from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._common import HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._flags import add_planet_flags, add_rtol_flag, add_vehicle_flags, check_shared
 from ._guided import add_guided_flags, guided_setup
 from ._model import add_model_flags, model_setup
 from ._output import render
@@ -36,20 +37,13 @@ def register(sub) -> None:
         "(normal, independent), every sample flown exactly; prints the statistics and writes "
         "the samples as CSV. With --out DIR it is streamed and --resume continues it.",
     )
-    p.add_argument("--config", help="TOML file with any of these options (flags win)")
-    p.add_argument("--planet", default="earth", choices=sorted(PLANETS),
-                   help="planet preset (SI units; earth_1963 is ft-slug-s)")  # fmt: skip
-    p.add_argument("--altitude", type=float, default=120e3,
-                   help="entry altitude (m; ft for earth_1963)")  # fmt: skip
+    add_planet_flags(p)
     p.add_argument("--speed", type=float, default=7500.0,
                    help="nominal entry speed (m/s; ft/s for earth_1963)")  # fmt: skip
     p.add_argument("--angle", type=float, default=-10.0,
                    help="nominal flight-path angle [deg]")  # fmt: skip
-    p.add_argument("--ballistic-coefficient", type=float, default=100.0,
-                   help="m / (C_D A) (kg/m^2; slug/ft^2 for earth_1963)")  # fmt: skip
+    add_vehicle_flags(p)
     p.add_argument("--lift-to-drag", type=float, default=0.0, help="L/D (< 0: lift down)")
-    p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
-    p.add_argument("--nose-radius", type=float, default=0.5, help="(m; ft for earth_1963)")
     p.add_argument("--disperse", nargs=2, action="append", metavar=("NAME", "STD"),
                    help="an input and its standard deviation, in the input's unit (repeat "
                         "the flag; default: entry.speed 50 and entry.flight_path_angle "
@@ -80,7 +74,7 @@ def register(sub) -> None:
                    "delta_v)")  # fmt: skip
     p.add_argument("--samples", type=int, default=1000, help="number of samples, >= 2")
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same draws)")
-    p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
+    add_rtol_flag(p, 1e-8)
     p.add_argument("--batch-size", type=int, default=64, help="samples vmapped together")
     p.add_argument("--output", default="montecarlo.csv",
                    help="CSV path: one row per sample (inputs, outputs, ok)")  # fmt: skip
@@ -170,17 +164,12 @@ def run(args) -> int:
     apply_config(args, args.parser)
     pl = planet(args.planet)
     u = units(args.planet)
-    check.positive("--altitude", args.altitude, u["length"])
+    check_shared(args, u)
     check.positive("--speed", args.speed, u["speed"])
     check.within("--angle", args.angle, -90.0, 90.0, "deg")
-    check.positive("--ballistic-coefficient", args.ballistic_coefficient,
-                   f"{u['mass']}/{u['length']}^2")  # fmt: skip
-    check.positive("--drag-coefficient", args.drag_coefficient)
     check.within("--lift-to-drag", args.lift_to_drag, -10.0, 10.0)
-    check.positive("--nose-radius", args.nose_radius, u["length"])
     n = check.count("--samples", args.samples, lo=2)
     check.count("--seed", args.seed, lo=0)
-    check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     check.count("--batch-size", args.batch_size)
     check_stream_flags(args)
     declared = _declared(args)

@@ -11,7 +11,8 @@ from ..solvers._metrics import MetricsOptions
 from ..studies._sweep import sweep
 from . import _checks as check
 from ._cluster import add_stream_flags, check_stream_flags, join_cluster
-from ._common import PLANETS, HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._common import HelpFormatter, apply_config, planet, progress_on, pyplot, units
+from ._flags import add_planet_flags, add_rtol_flag, add_vehicle_flags, check_shared
 from ._model import add_model_flags, model_setup
 
 
@@ -23,29 +24,17 @@ def register(sub) -> None:
         description="Metrics of every entry (speed x flight-path angle grid) of one vehicle; "
         "writes CSV and an altitude-speed map coloured by the peak load factor.",
     )
-    p.add_argument("--config", help="TOML file with any of these options (flags win)")
-    p.add_argument("--planet", default="earth", choices=sorted(PLANETS),
-                   help="planet preset (SI units; earth_1963 is ft-slug-s)")  # fmt: skip
-    p.add_argument(
-        "--altitude", type=float, default=120e3, help="entry altitude (m; ft for earth_1963)"
-    )
+    add_planet_flags(p)
     p.add_argument("--speeds", type=float, nargs=3, default=[6000.0, 8000.0, 5],
                    metavar=("MIN", "MAX", "N"),
                    help="N entry speeds from MIN to MAX (m/s; ft/s for earth_1963)")  # fmt: skip
     p.add_argument("--angles", type=float, nargs=3, default=[-20.0, -2.0, 5],
                    metavar=("MIN", "MAX", "N"),
                    help="N flight-path angles from MIN to MAX [deg]")  # fmt: skip
-    p.add_argument(
-        "--ballistic-coefficient",
-        type=float,
-        default=100.0,
-        help="m / (C_D A) (kg/m^2; slug/ft^2 for earth_1963)",
-    )
+    add_vehicle_flags(p)
     p.add_argument("--lift-to-drag", type=float, default=0.0, help="L/D (< 0: lift down)")
-    p.add_argument("--drag-coefficient", type=float, default=1.0, help="C_D, > 0")
-    p.add_argument("--nose-radius", type=float, default=0.5, help="(m; ft for earth_1963)")
     add_model_flags(p)
-    p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
+    add_rtol_flag(p, 1e-8)
     p.add_argument("--batch-size", type=int, default=64, help="trajectories vmapped together")
     p.add_argument("--output", default="sweep.csv", help="CSV path")
     p.add_argument("--figure", default=None, help="PNG path for the altitude-speed map")
@@ -60,13 +49,8 @@ def run(args) -> int:
     # every argument checked before anything compiles, by flag name
     speeds = check.grid("--speeds", args.speeds, 0.0, np.inf, u["speed"], open_lo=True)
     angles = check.grid("--angles", args.angles, -90.0, 90.0, "deg")
-    check.positive("--altitude", args.altitude, u["length"])
-    check.positive("--ballistic-coefficient", args.ballistic_coefficient,
-                   f"{u['mass']}/{u['length']}^2")  # fmt: skip
-    check.positive("--drag-coefficient", args.drag_coefficient)
+    check_shared(args, u)
     check.within("--lift-to-drag", args.lift_to_drag, -10.0, 10.0)
-    check.positive("--nose-radius", args.nose_radius, u["length"])
-    check.within("--rtol", args.rtol, 0.0, 1e-2, open_lo=True)
     check.count("--batch-size", args.batch_size)
     check_stream_flags(args)
     model = model_setup(args, pl)
