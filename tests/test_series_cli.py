@@ -35,3 +35,31 @@ def test_paper_no_series_and_json(capsys):
     assert main(["paper", "--tables", "1", "--order", "3"]) == 0
     out = capsys.readouterr().out
     assert "Table 1, series (reduced equations" in out and "d_series3_v_fps" in out
+
+
+def test_paper_cases_share_one_aero_form_with_the_same_values():
+    # jaxentry paper writes the constant C_L, C_D of Tables 1 and 2 in the polynomial
+    # form of Tables 3 and 4, so that Tables 2-4 run one compiled program: same structure
+    # as Table 3, and bit-identical solutions
+    import jax
+
+    import jaxentry as je
+    from jaxentry.cli._paper import one_aero_form
+
+    planet, vehicle, entry, alts = paper.case(2)
+    shared = one_aero_form(vehicle, planet)
+    table3 = paper.case(3)[1]
+    assert jax.tree.structure(shared) == jax.tree.structure(table3)
+    assert [x.shape for x in jax.tree.leaves(shared)] == [x.shape for x in jax.tree.leaves(table3)]
+    assert one_aero_form(table3, planet) is table3
+    for a, b in (
+        (je.solve_exact(planet, vehicle, entry, altitudes=alts),
+         je.solve_exact(planet, shared, entry, altitudes=alts)),
+        (je.solve_series(planet, vehicle, entry, altitudes=alts, order=3),
+         je.solve_series(planet, shared, entry, altitudes=alts, order=3)),
+    ):  # fmt: skip
+        np.testing.assert_array_equal(np.asarray(a.speed), np.asarray(b.speed))
+        np.testing.assert_array_equal(
+            np.asarray(a.flight_path_angle), np.asarray(b.flight_path_angle)
+        )
+        np.testing.assert_array_equal(np.asarray(a.time), np.asarray(b.time))

@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import time
 
+import equinox as eqx
+import jax.numpy as jnp
 import numpy as np
 
 from .. import paper
+from ..models._aero import Constant, ParabolicPolar, Polynomial
+from ..models._planet import Planet
+from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
-from ..solvers._series import solve_series
+from ..solvers._series import solve_series_orders
 from ._common import HelpFormatter, note
 from ._output import FORMATS, render
 
@@ -57,6 +62,23 @@ _EXACT_KEYS = (
 )
 
 
+def one_aero_form(vehicle: Vehicle, planet: Planet) -> Vehicle:
+    """``vehicle`` with a constant C_L, C_D written in the form of Tables 3 and 4
+    (a :class:`~jaxentry.aero.ParabolicPolar` over a 3 x 3 density-speed
+    :class:`~jaxentry.aero.Polynomial`: C_L = lift[0, 0], C_D = cd0, k = 0).
+
+    The same coefficients, the same values (adding and multiplying exact zeros), but one
+    pytree structure for every case: Tables 2, 3 and 4 (four altitudes each) then run
+    one compiled exact solve and one compiled series instead of two each.
+    """
+    aero = vehicle.aero
+    if not isinstance(aero, Constant):
+        return vehicle
+    lift = jnp.zeros((3, 3)).at[0, 0].set(aero.lift)
+    poly = Polynomial(lift, density_scale=1.0 / planet.radius, speed_scale=planet.circular_speed)
+    return eqx.tree_at(lambda v: v.aero, vehicle, ParabolicPolar(poly, aero.drag, 0.0))
+
+
 def paper_rows(
     n: int,
     variant: str = "reproduced",
@@ -69,21 +91,26 @@ def paper_rows(
 
     With ``series``: the printed series column and jaxentry's series (of
     ``series_equations``) of order 2 and ``order``, each with its difference from
-    jaxentry's exact solve (``d_*`` = column - exact).
+    jaxentry's exact solve (``d_*`` = column - exact). Both orders come from one
+    expansion (:func:`jaxentry.solve_series_orders`, at the higher order's default
+    Chebyshev degree).
     """
     if not isinstance(order, int) or order < 1:
         raise ValueError(f"order must be an int >= 1; got {order!r}")
     planet, vehicle, entry, altitudes = paper.case(n, variant=variant)
+    vehicle = one_aero_form(vehicle, planet)
     tab = paper.table(n)
     tr = solve_exact(planet, vehicle, entry, altitudes=altitudes)
     theta = np.asarray(tr.theta_deg)
     speed = np.asarray(tr.speed)
     series_cols = {}
     if series:
-        for k in dict.fromkeys((2, order)):
-            sr = solve_series(
-                planet, vehicle, entry, altitudes=altitudes, order=k, equations=series_equations
-            )
+        # both columns from one expansion (one compiled program, not one per order)
+        orders = tuple(dict.fromkeys((2, order)))
+        solved = solve_series_orders(
+            planet, vehicle, entry, altitudes=altitudes, orders=orders, equations=series_equations
+        )
+        for k, sr in zip(orders, solved, strict=True):
             series_cols[k] = (np.asarray(sr.theta_deg), np.asarray(sr.speed))
     rows = []
     for i, h in enumerate(altitudes):
