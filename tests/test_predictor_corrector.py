@@ -158,6 +158,29 @@ def test_command_derivative_against_central_differences():
 
 
 @pytest.mark.slow
+def test_closed_loop_flight_derivative_against_central_differences():
+    # d(exit apoapsis)/d(target apoapsis) of the whole guided aerocapture (the corrector
+    # at its 6 iterations, every cycle's command differentiated by the implicit-function
+    # theorem through the flight): forward and reverse mode against a central difference
+    # of the flight. With the guidance behind a per-step lax.cond, forward mode gave 1.18
+    # where the difference gives 1.005.
+    def apoapsis(target):
+        law = dataclasses.replace(case.LAW, target_apoapsis_altitude=target)
+        flight = je.fly_guided(case.MARS, case.VEHICLE, case.ENTRY, law, **case.SETTINGS)
+        return flight.exit_apoapsis_altitude
+
+    x = jnp.asarray(case.TARGET_APOAPSIS)
+    _, forward = jax.jit(lambda t: jax.jvp(apoapsis, (t,), (jnp.ones_like(t),)))(x)
+    reverse = jax.jit(jax.grad(apoapsis))(x)
+    f = jax.jit(apoapsis)
+    h = 1e3
+    central = (float(f(x + h)) - float(f(x - h))) / (2 * h)
+    assert 0.9 < central < 1.1  # the guidance tracks its target
+    assert abs(float(forward) - central) < 1e-4 * central, (float(forward), central)
+    assert abs(float(reverse) - float(forward)) < 1e-9 * central
+
+
+@pytest.mark.slow
 def test_range_targeting_reaches_the_target_under_dispersions():
     # test_guidance.py's Earth capsule: the target is where the nominal 60 deg program
     # ends; dispersed flights, guided by the range predictor-corrector (the nominal model

@@ -248,8 +248,8 @@ class _Cycle(eqx.Module):
 
 
 def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cycles, floor):
-    """The traced guided flight of one (sanitised) problem: one ``lax.scan`` over the RK4
-    steps, ``n`` per cycle; the guidance runs on each cycle's first step. ``v_final`` None:
+    """The traced guided flight of one (sanitised) problem: a ``lax.scan`` over the
+    guidance cycles, each the law's decision then ``n`` RK4 steps (an inner scan). ``v_final`` None:
     an aerocapture, which ends climbing through the entry altitude."""
     capture = v_final is None
     y0 = ThreeDOF(ConstantSchedule(0.0)).initial_state(problem)
@@ -274,21 +274,9 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
     # the vehicle starts on its first command (the law's memory as before it)
     first = decide(nav0, first.sign, first.command, jnp.zeros_like(t0), memory0)
 
-    def body(carry, j):
-        t, y, plan, done, status, last, reversals = carry
-        nav = navigation(problem, y, t, target)
-        ramp = plan.ramp
-        end_sigma = ramp.sigma0 + ramp.rate * cycle
-        starts = (j % n == 0) & (j > 0)
-        # the guidance runs once per cycle: ``starts`` is the same for every flight of a
-        # batch, so under ``vmap`` this stays a branch (a costly law, such as a
-        # predictor-corrector, is not evaluated on the cycle's other steps)
-        new = jax.lax.cond(
-            starts,
-            lambda: decide(nav, plan.sign, end_sigma, ramp.rate, plan.memory),
-            lambda: plan,
-        )
-        plan = new
+    def step(carry, _):
+        """One RK4 step on the cycle's plan (the plan is in the carry, unchanged)."""
+        t, y, plan, done, status, last = carry
         y_next = _rk4(problem, t, y, h, plan.ramp)
         exits = (y_next[0] > r_skip) & (y_next[2] > 0)
         reached = exits if capture else y_next[1] <= v_final
@@ -307,6 +295,31 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
         )
         ends = ~done & (end_status != RUNNING)
         last = jax.tree.map(lambda a, b: jnp.where(done, b, a), (t, y, y_next, plan.ramp), last)
+        carry = (
+            jnp.where(done, t, t + h),
+            jnp.where(done, y, y_next),
+            plan,
+            done | ends,
+            jnp.where(ends, end_status, status),
+            last,
+        )
+        return carry, None
+
+    def cycle_body(carry, k):
+        """One guidance cycle: the law's decision at its start (not on the first cycle,
+        which flies ``first``), then ``n`` RK4 steps. The decision is computed on every
+        cycle and selected, not branched on with ``lax.cond``: the forward-mode
+        derivative of the predictor-corrector came out wrong inside a per-step
+        ``lax.cond`` in this loop (d exit apoapsis / d target 1.18 against central
+        differences' 1.005; without the branch they agree)."""
+        t, y, plan, done, status, last, reversals = carry
+        nav = navigation(problem, y, t, target)
+        ramp = plan.ramp
+        end_sigma = ramp.sigma0 + ramp.rate * cycle
+        starts = k > 0
+        new = decide(nav, plan.sign, end_sigma, ramp.rate, plan.memory)
+        new = jax.tree.map(lambda a, b: jnp.where(starts, a, b), new, plan)
+        reversals = reversals + jnp.where(done | (new.sign == plan.sign) | ~starts, 0, 1)
         record = (
             nav.time,
             nav.altitude,
@@ -319,22 +332,14 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
             nav.energy,
             nav.range_to_go,
             nav.crossrange,
-            plan.ramp.sigma0,
-            plan.command,
-            plan.ramp.rate,
+            new.ramp.sigma0,
+            new.command,
+            new.ramp.rate,
         )
         record = tuple(jnp.where(done, nan, x) for x in record) + (~done,)
-        reversals = reversals + jnp.where(done | (new.sign == carry[2].sign) | ~starts, 0, 1)
-        carry = (
-            jnp.where(done, t, t + h),
-            jnp.where(done, y, y_next),
-            plan,
-            done | ends,
-            jnp.where(ends, end_status, status),
-            last,
-            reversals,
-        )
-        return carry, record
+        inner = (t, y, new, done, status, last)
+        (t, y, plan, done, status, last), _ = jax.lax.scan(step, inner, None, length=n)
+        return (t, y, plan, done, status, last, reversals), record
 
     init = (
         t0,
@@ -345,9 +350,8 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
         (t0, y0, y0, first.ramp),
         jnp.asarray(0, dtype=jnp.int32),
     )
-    carry, record = jax.lax.scan(body, init, jnp.arange(n_cycles * n))
+    carry, record = jax.lax.scan(cycle_body, init, jnp.arange(n_cycles))
     t, y, _, _, status, (t_last, y_last, y_next, ramp_last), reversals = carry
-    record = tuple(x[::n] for x in record)  # the cycles' first steps
     reached = status == Status.REACHED
     # a flight that did not reach the end speed interpolates a benign step (its result
     # is discarded)
