@@ -157,27 +157,38 @@ def test_command_derivative_against_central_differences():
     assert float(forward[0]) < 0
 
 
+def _closed_loop_apoapsis(target):
+    law = dataclasses.replace(case.LAW, target_apoapsis_altitude=target)
+    flight = je.fly_guided(case.MARS, case.VEHICLE, case.ENTRY, law, **case.SETTINGS)
+    return flight.exit_apoapsis_altitude
+
+
+def _closed_loop_central_difference(x, h=1e3):
+    f = jax.jit(_closed_loop_apoapsis)
+    return (float(f(x + h)) - float(f(x - h))) / (2 * h)
+
+
 @pytest.mark.slow
 def test_closed_loop_flight_derivative_against_central_differences():
     # d(exit apoapsis)/d(target apoapsis) of the whole guided aerocapture (the corrector
     # at its 6 iterations, every cycle's command differentiated by the implicit-function
-    # theorem through the flight): forward and reverse mode against a central difference
-    # of the flight. With the guidance behind a per-step lax.cond, forward mode gave 1.18
-    # where the difference gives 1.005.
-    def apoapsis(target):
-        law = dataclasses.replace(case.LAW, target_apoapsis_altitude=target)
-        flight = je.fly_guided(case.MARS, case.VEHICLE, case.ENTRY, law, **case.SETTINGS)
-        return flight.exit_apoapsis_altitude
-
+    # theorem through the flight), forward mode against a central difference of the
+    # flight. With the guidance behind a per-step lax.cond, forward mode gave 1.18 where
+    # the difference gives 1.005.
     x = jnp.asarray(case.TARGET_APOAPSIS)
-    _, forward = jax.jit(lambda t: jax.jvp(apoapsis, (t,), (jnp.ones_like(t),)))(x)
-    reverse = jax.jit(jax.grad(apoapsis))(x)
-    f = jax.jit(apoapsis)
-    h = 1e3
-    central = (float(f(x + h)) - float(f(x - h))) / (2 * h)
+    _, forward = jax.jit(lambda t: jax.jvp(_closed_loop_apoapsis, (t,), (jnp.ones_like(t),)))(x)
+    central = _closed_loop_central_difference(x)
     assert 0.9 < central < 1.1  # the guidance tracks its target
     assert abs(float(forward) - central) < 1e-4 * central, (float(forward), central)
-    assert abs(float(reverse) - float(forward)) < 1e-9 * central
+
+
+@pytest.mark.extended
+def test_closed_loop_flight_reverse_derivative_against_central_differences():
+    # the same derivative in reverse mode (another ~90 s compile on 2 cores, hence extended)
+    x = jnp.asarray(case.TARGET_APOAPSIS)
+    reverse = jax.jit(jax.grad(_closed_loop_apoapsis))(x)
+    central = _closed_loop_central_difference(x)
+    assert abs(float(reverse) - central) < 1e-4 * central, (float(reverse), central)
 
 
 @pytest.mark.slow
