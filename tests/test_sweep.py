@@ -155,6 +155,7 @@ _SHARDED = textwrap.dedent(
     import numpy as np, jax
     import jaxentry as je
     from jaxentry import aero
+    from jaxentry.dispersions import DensityProfile, Normal, Uniform
     assert len(jax.devices()) == 4, jax.devices()
     rng = np.random.default_rng(1)
     n = 50
@@ -164,23 +165,33 @@ _SHARDED = textwrap.dedent(
     a = je.sweep(je.planets.EARTH, veh, e, batch_size=4, chunks_per_call=2, options=opts)
     b = je.sweep(je.planets.EARTH, veh, e, batch_size=4, chunks_per_call=2, options=opts,
                  devices=jax.devices()[:1])
-    n_bitwise = 0
+    # every output bit-identical: each device runs the one-device program on its slice
     for k, v in vars(a.outputs).items():
-        x, y = np.asarray(v), np.asarray(getattr(b.outputs, k))
-        if x.dtype.kind in "biu":  # statuses, outcomes, counts: exactly equal
-            np.testing.assert_array_equal(x, y, err_msg=k)
-        else:
-            # the partitioned program may fuse differently: equal to rounding, not always
-            # bitwise; atol only for quantities that end at zero (the floor altitude)
-            np.testing.assert_allclose(x, y, rtol=1e-12, atol=1e-9, err_msg=k)
-        n_bitwise += int(np.array_equal(x, y, equal_nan=True))
-    print("SHARDED_OK", len(jax.devices()), "bitwise fields", n_bitwise, len(vars(a.outputs)))
+        np.testing.assert_array_equal(np.asarray(v), np.asarray(getattr(b.outputs, k)),
+                                      err_msg=k)
+    # a dispersed campaign (declared laws, a density profile; 45 samples: a last call
+    # padded differently on 1 and 4 devices), the same seed on 4 devices and on 1
+    disp = {
+        "entry.flight_path_angle": Normal(np.deg2rad(0.5)),
+        "entry.speed": Uniform(-50.0, 50.0),
+        "planet.atmosphere": DensityProfile(0.1, 10e3, np.linspace(0.0, 120e3, 7)),
+    }
+    entry = je.EntryState.from_degrees(120e3, 7000.0, -12.0)
+    outs = ["peak_load_factor", "peak_heat_rate", "heat_load", "downrange"]
+    kw = dict(outputs=outs, dispersions=disp, n=45, batch_size=4, options=opts)
+    key = jax.random.key(7)
+    c = je.monte_carlo(je.planets.EARTH, veh, entry, key, **kw)
+    d = je.monte_carlo(je.planets.EARTH, veh, entry, key, devices=jax.devices()[:1], **kw)
+    assert c.ok.all(), c.ok
+    for k in ("samples", "values", "ok", "mean", "std", "covariance"):
+        np.testing.assert_array_equal(getattr(c, k), getattr(d, k), err_msg=k)
+    print("SHARDED_OK", len(jax.devices()), len(vars(a.outputs)), c.values.shape)
     """
 )
 
 
 @pytest.mark.slow
-def test_sharded_sweep_equals_unsharded():
+def test_sweep_and_campaign_on_4_devices_are_bit_identical_to_1():
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
     env["JAX_PLATFORMS"] = "cpu"
     out = subprocess.run(

@@ -6,10 +6,15 @@ on the host into *calls* of a fixed size ``batch_size * chunks_per_call * n_devi
 the last call is padded with copies of the first element, so the compiled kernel never
 changes with N (no recompilation) and device memory is bounded whatever N. Inside a call,
 each device runs ``jax.lax.map(..., batch_size=batch_size)`` over its share (a vmap of
-``batch_size`` trajectories at a time); with several devices the call is split with
-``jax.shard_map`` over a one-axis ``jax.sharding.Mesh``, which is how the same code runs
-on a multi-GPU machine or a multi-host JAX cluster. Results go back to host numpy arrays
-after every call.
+``batch_size`` trajectories at a time); with several devices the call is cut into one
+contiguous slice per device, and each device runs the same single-device program on its
+slice (dispatched from one host thread per device, so the devices run, and compile, side
+by side). Every trajectory is therefore computed by the same compiled program whatever the
+number of devices, and a sweep is **bit-identical on 1 and on n devices**; a partitioned
+(SPMD) program, which the sweep used before, fused differently and agreed only to ~1e-15.
+The cost: each device compiles the program once (XLA's CPU and GPU executables are tied
+to a device), in parallel. On a multi-host JAX cluster each process does this on its
+local devices. Results go back to host numpy arrays after every call.
 """
 
 from __future__ import annotations
@@ -19,13 +24,13 @@ import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
-from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import ArrayLike, Float, PyTree
 
 from ..equations._problem import EntryProblem
@@ -158,18 +163,28 @@ def _kernel(fn, shared, xs, batch_size: int):
     return _local(fn, shared, xs, batch_size)
 
 
-@eqx.filter_jit
-def _sharded_kernel(fn, shared, xs, batch_size: int, mesh: Mesh):
-    # (n_dev * m, ...) -> (n_dev, m, ...), the leading axis sharded over the mesh: the
-    # SPMD partitioner gives each device its own slice of the vmap, and each device runs
-    # its lax.map of batch_size chunks.
-    n_dev = mesh.devices.size
-    sharding = NamedSharding(mesh, PartitionSpec(mesh.axis_names[0]))
-    xs = jtu.tree_map(lambda x: x.reshape((n_dev, -1) + x.shape[1:]), xs)
-    xs = jax.lax.with_sharding_constraint(xs, sharding)
-    out = jax.vmap(lambda x: _local(fn, shared, x, batch_size))(xs)
-    out = jax.lax.with_sharding_constraint(out, sharding)
-    return jtu.tree_map(lambda y: y.reshape((-1,) + y.shape[2:]), out)
+def _per_device(fn, shared, xs, batch_size: int, devices) -> PyTree:
+    # one contiguous slice of the call per device, each run by the single-device _kernel
+    # on its device (its inputs committed there) from its own host thread: the devices
+    # compile and run side by side, and each row meets the program a one-device sweep
+    # runs (bit-identical results)
+    n_dev = len(devices)
+    rows = jtu.tree_leaves(xs)[0].shape[0] // n_dev
+    # the function's and the shared inputs' arrays go to each device too (an array a user
+    # committed to one device would otherwise clash with the others)
+    arrays, static = eqx.partition((fn, shared), eqx.is_array)
+
+    def one(d):
+        part = jtu.tree_map(lambda x: x[d * rows : (d + 1) * rows], xs)
+        part = jax.device_put(part, devices[d])
+        fn_d, shared_d = eqx.combine(jax.device_put(arrays, devices[d]), static)
+        out = _kernel(fn_d, shared_d, part, batch_size)
+        return [np.asarray(a) for a in jtu.tree_leaves(out)], jtu.tree_structure(out)
+
+    with ThreadPoolExecutor(n_dev) as pool:
+        parts = list(pool.map(one, range(n_dev)))
+    leaves = [np.concatenate(col) for col in zip(*(p[0] for p in parts), strict=True)]
+    return jtu.tree_unflatten(parts[0][1], leaves)
 
 
 # -- the sweep -----------------------------------------------------------------------------
@@ -226,7 +241,9 @@ def sweep(
             A smaller batch (or the last call's remainder) runs in the fewest batches
             per device that hold it, rounded up to a power of two (each such size is
             compiled once).
-        devices: devices to shard over (default: all of ``jax.devices()``).
+        devices: devices to share the calls over, each running the same single-device
+            program on its slice (default: all of ``jax.devices()``); the results are
+            bit-identical whatever the devices.
         progress: report progress on stderr: a note while the first call compiles,
             then a bar (tqdm's, where installed) whose rate and ETA are measured after
             compilation. Default: when there is more than one call and stderr is a
@@ -360,7 +377,6 @@ class _Calls:
         self.shared, self.batch_size, self.devices = shared, batch_size, devices
         self.n_dev = len(devices)
         self.per_call = batch_size * chunks_per_call * self.n_dev
-        self.mesh = Mesh(np.array(devices), ("batch",)) if self.n_dev > 1 else None
         self.bar: Progress | None = None
         self.offset = 0
 
@@ -376,11 +392,10 @@ class _Calls:
             call = min(size, step * (1 << (-(-(hi - lo) // step) - 1).bit_length()))
             lanes += call
             xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=call), part)
-            if self.mesh is None:
+            if self.n_dev == 1:
                 out = _kernel(fn_, self.shared, jtu.tree_map(jnp.asarray, xs), self.batch_size)
             else:
-                xs = jax.device_put(xs, NamedSharding(self.mesh, PartitionSpec("batch")))
-                out = _sharded_kernel(fn_, self.shared, xs, self.batch_size, self.mesh)
+                out = _per_device(fn_, self.shared, xs, self.batch_size, self.devices)
             leaves, treedef = jtu.tree_flatten(out)
             leaves = [np.asarray(a)[: hi - lo] for a in leaves]
             if host_out is None:
