@@ -107,3 +107,33 @@ def test_glide_command_derivative_in_the_gains():
         central = (float(u(x + e)) - float(u(x - e))) / (2 * h)
         assert abs(grad[i] - central) <= 1e-7 * abs(central) + 1e-12
         assert abs(central) > 1e-6
+
+
+@pytest.mark.slow
+def test_closed_loop_glide_flight_derivative_in_the_gains_against_central_differences():
+    # The whole undispersed aerocapture flown by the law (glide, switch, corrector exit):
+    # d(exit apoapsis, exit periapsis, heat load)/d(log gains), forward mode, against
+    # central differences of the flight at 1e-5 in the log-gains. The switch's cycle and
+    # the corrector's bracket are discrete: where one moves inside the difference's step,
+    # the flight is not differentiable there and the difference blows up (one of the 32
+    # dispersed flights of benchmarks/gain_tuning.py, docs/guidance.md); on this flight
+    # nothing moves and the two agree (measured to 2e-8 for G_hdot).
+    def outputs(log_gains):
+        gains = jnp.exp(log_gains)
+        law = EquilibriumGlide(case.LAW, altitude_rate_gain=gains[0], pressure_gain=gains[1])
+        f = je.fly_guided(case.MARS, case.VEHICLE, case.ENTRY, law, **case.SETTINGS)
+        return jnp.stack([f.exit_apoapsis_altitude, f.exit_periapsis_altitude, f.heat_load])
+
+    h = 1e-5
+    x = jnp.log(jnp.array([GAINS["altitude_rate_gain"], GAINS["pressure_gain"]]))
+    steps = jnp.array([[h, 0.0], [-h, 0.0], [0.0, h], [0.0, -h]])
+
+    @jax.jit
+    def both(x):
+        return jax.jacfwd(outputs)(x), jax.vmap(outputs)(x + steps)
+
+    jac, values = (np.asarray(a) for a in both(x))
+    for i in range(2):
+        central = (values[2 * i] - values[2 * i + 1]) / (2 * h)
+        np.testing.assert_allclose(jac[:, i], central, rtol=1e-5, err_msg=f"gain {i}")
+        assert np.all(np.abs(central) > 1.0), central  # every output moves with each gain
