@@ -18,6 +18,7 @@ import types
 from pathlib import Path
 
 import pytest
+from test_layers import PUBLIC
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -38,18 +39,9 @@ PAGES = (
     "benchmarks.md",
 )
 STUDY_PAGES = ("sweeps.md", "corridors.md", "fitting.md", "sensitivities.md")
-# the public namespaces, one API page each (plot only where the package has it)
-_NAMESPACES = (
-    "aero",
-    "atmosphere",
-    "planets",
-    "programs",
-    "guidance",
-    "dispersions",
-    "paper",
-    "approximations",
-    "plot",
-)
+# the public namespaces, one API page each: the package's public modules (the one list,
+# in tests/test_layers.py) and the plot layer
+_NAMESPACES = (*PUBLIC, "plot")
 # a block that calls one of these compiles a solve: slow
 _SOLVES = re.compile(
     r"\bje\.(solve_exact|solve_series|series_terms|metrics|sweep|corridor|fit_lift_program"
