@@ -5,6 +5,7 @@ store (manifest, atomic files, formats), retries and failures, and the CLI's che
 from __future__ import annotations
 
 import json
+import sys
 
 import jax.numpy as jnp
 import numpy as np
@@ -219,3 +220,46 @@ def test_cli_montecarlo_bad_input(tmp_path, capsys, monkeypatch, args, message):
     err = capsys.readouterr().err
     assert "Traceback" not in err and __import__("re").search(message, err), err
     assert not (tmp_path / "mc.csv").exists()
+
+
+def test_cli_montecarlo_writes_parquet_equal_to_its_csv(tmp_path):
+    # the writer of `jaxentry montecarlo --output`: the .parquet table holds what the CSV
+    # holds, at full precision, a failed sample's outputs null
+    import csv  # noqa: PLC0415
+    import types  # noqa: PLC0415
+
+    import pyarrow.parquet as pq  # noqa: PLC0415
+
+    from jaxentry.cli._montecarlo import _write  # noqa: PLC0415
+
+    rng = np.random.default_rng(3)
+    mc = types.SimpleNamespace(
+        samples=rng.normal(size=(5, 2)) * 1e3 + 7000.0,
+        values=rng.normal(size=(5, 3)),
+        ok=np.array([True, True, False, True, True]),
+        parameter_names=("entry.speed", "entry.flight_path_angle"),
+        output_names=("peak_load_factor", "peak_heat_rate", "heat_load"),
+    )
+    mc.values[2] = np.nan
+    _write(mc, str(tmp_path / "mc.csv"))
+    _write(mc, str(tmp_path / "mc.parquet"))
+    table = pq.read_table(tmp_path / "mc.parquet").to_pydict()
+    with open(tmp_path / "mc.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert list(table) == [*mc.parameter_names, *mc.output_names, "ok"] == list(rows[0])
+    for i, row in enumerate(rows):
+        for name in (*mc.parameter_names, *mc.output_names):
+            want = float(row[name]) if row[name] else None
+            assert table[name][i] == want, (name, i)
+        assert table["ok"][i] == (row["ok"] == "True")
+    assert table["heat_load"][2] is None and table["ok"][2] is False
+    np.testing.assert_array_equal(table["peak_heat_rate"][:2], mc.values[:2, 1])
+
+
+def test_cli_montecarlo_parquet_without_pyarrow_is_named(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # import pyarrow -> ImportError
+    assert main(["montecarlo", "--output", "mc.parquet"]) == 2
+    err = capsys.readouterr().err
+    assert "--output *.parquet needs pyarrow" in err and "Traceback" not in err, err
+    assert not (tmp_path / "mc.parquet").exists()

@@ -77,7 +77,8 @@ def register(sub) -> None:
     add_rtol_flag(p, 1e-8)
     p.add_argument("--batch-size", type=int, default=64, help="samples vmapped together")
     p.add_argument("--output", default="montecarlo.csv",
-                   help="CSV path: one row per sample (inputs, outputs, ok)")  # fmt: skip
+                   help="CSV path: one row per sample (inputs, outputs, ok); a path ending "
+                        "in .parquet writes Parquet (needs pyarrow)")  # fmt: skip
     p.add_argument("--figure", default=None, help="PNG path for the histograms")
     p.add_argument("--convergence-figure", default=None,
                    help="PNG path: the --until statistic and its interval against the "
@@ -179,6 +180,8 @@ def run(args) -> int:
         raise ValueError("--convergence-figure needs --until")
     if args.figure or args.convergence_figure:
         pyplot("--figure" if args.figure else "--convergence-figure")
+    if args.output.endswith(".parquet"):
+        _pyarrow_for("--output")
     model = model_setup(args, pl)
     pl = model.planet
     cd = args.drag_coefficient
@@ -249,8 +252,32 @@ def run(args) -> int:
     return 0
 
 
+def _pyarrow_for(flag: str):
+    """pyarrow and its parquet module, or a ValueError naming ``flag`` (checked before
+    any compilation)."""
+    try:
+        import pyarrow  # noqa: PLC0415
+        import pyarrow.parquet  # noqa: F401, PLC0415
+    except ImportError:
+        raise ValueError(f"{flag} *.parquet needs pyarrow, which is not installed: pip install "
+                         '"jaxentry[store]" (or write a .csv)') from None  # fmt: skip
+    return pyarrow
+
+
 def _write(mc, path: str) -> None:
-    """One row per sample: the drawn inputs, the outputs (empty where it failed), ok."""
+    """One row per sample: the drawn inputs, the outputs (empty where it failed), ok; a
+    ``.parquet`` path writes the same table as Parquet (float64 columns, a failed output
+    null, ``ok`` boolean)."""
+    if path.endswith(".parquet"):
+        pa = _pyarrow_for("--output")
+        columns = {name: pa.array(mc.samples[:, i], pa.float64())
+                   for i, name in enumerate(mc.parameter_names)}  # fmt: skip
+        for j, name in enumerate(mc.output_names):
+            v = np.asarray(mc.values[:, j], np.float64)
+            columns[name] = pa.array(v, pa.float64(), mask=~np.isfinite(v))
+        columns["ok"] = pa.array(np.asarray(mc.ok, bool), pa.bool_())
+        pa.parquet.write_table(pa.table(columns), path)
+        return
     with open(path, "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow([*mc.parameter_names, *mc.output_names, "ok"])
