@@ -16,8 +16,10 @@ This is the structure of Lu's fully numerical predictor-corrector aerocapture gu
 (FNPAG: P. Lu, C. J. Cerimele, M. A. Tigges, D. A. Matz, "Optimal aerocapture guidance",
 *J. Guidance, Control, and Dynamics* 38(4), 2015) in its constant-bank form. The
 corrector is written here rather than taken from optimistix: optimistix's bracketed
-solver is bisection, which needs about twice the predictions of the secant for the same
-accuracy, and each prediction is the cost of the law.
+solver is bisection, which needs more than twice the predictions of the secant for the
+same accuracy (``benchmarks/corrector_root_find.py``: 8 predictions leave a 52 m miss
+with the secant, 225 km with bisection, which needs 18 for 17 m), and each prediction is
+the cost of the law.
 
 The command is differentiable: the iterations run on ``stop_gradient`` copies, and one
 last secant step on the live inputs carries the implicit-function derivative
