@@ -3,7 +3,8 @@
 Each command runs in a fresh process with an empty compilation cache, then again with the
 cache the first run filled:
 
-* ``jaxentry paper``: seconds until the first table is printed, and until the last;
+* ``jaxentry paper``: seconds until the first table (Table 1's exact columns) is printed,
+  until its series columns are, and until the last table;
 * ``jaxentry sweep`` (the default 25-trajectory grid, then a 4,096-trajectory one): seconds
   until the first progress line, and until the first call (compilation included) is done.
 
@@ -63,6 +64,7 @@ def main() -> None:
             assert r["returncode"] == 0, r["stderr"][-5:]
             results[f"paper_{run}"] = {
                 "first_table_s": _first(r["stdout"], "Table 1."),
+                "first_series_table_s": _first(r["stdout"], "Table 1, series"),
                 "last_table_s": _first(r["stdout"], "Table 4."),
                 "total_s": r["total_s"],
             }

@@ -50,6 +50,8 @@ def test_paper_reports_progress_and_fills_the_compilation_cache(tmp_path):
     assert "solving table 1" in r.stderr and "table 1 done" in r.stderr
     assert "Table 1" in r.stdout
     assert any((tmp_path / "cache").iterdir())  # the second run loads from here
+    # the compiled exact solve itself, loaded by the second run without tracing
+    assert len(list((tmp_path / "cache" / "programs").glob("*.xla"))) == 1
     quiet = subprocess.run([*cmd, "--no-progress"], capture_output=True, text=True, env=env)
     assert quiet.returncode == 0 and quiet.stderr == ""
     assert quiet.stdout == r.stdout

@@ -63,3 +63,39 @@ def test_paper_cases_share_one_aero_form_with_the_same_values():
             np.asarray(a.flight_path_angle), np.asarray(b.flight_path_angle)
         )
         np.testing.assert_array_equal(np.asarray(a.time), np.asarray(b.time))
+
+
+def test_paper_pads_every_table_to_one_shape_without_changing_a_value():
+    # all four tables run at PADDED_ALTITUDES altitudes (one compiled exact solve and one
+    # compiled series for the whole command); the rows equal unpadded solves
+    import jaxentry as je
+    from jaxentry.cli._paper import (
+        PADDED_ALTITUDES,
+        one_aero_form,
+        padded_below,
+        padded_between,
+        paper_rows,
+    )
+
+    planet, vehicle, entry, alts = paper.case(3)
+    alts = np.asarray(alts, float)
+    below = padded_below(alts, PADDED_ALTITUDES)
+    between, keep = padded_between(alts, PADDED_ALTITUDES)
+    for padded in (below, between):
+        assert padded.shape == (PADDED_ALTITUDES,) and np.all(np.diff(padded) < 0)
+    np.testing.assert_array_equal(below[: len(alts)], alts)
+    np.testing.assert_array_equal(between[keep], alts)
+    assert between[-1] == alts[-1]  # the series' interval is unchanged
+    seen = []  # the exact columns, handed over before the series is expanded
+    rows = paper_rows(3, order=3, on_exact=seen.append)
+    assert len(seen) == 1 and [list(r) for r in seen[0]] == [list(r)[:8] for r in rows]
+    assert all(r.items() <= full.items() for r, full in zip(seen[0], rows, strict=True))
+    shared = one_aero_form(vehicle, planet)
+    exact = je.solve_exact(planet, shared, entry, altitudes=alts)
+    s3 = je.solve_series(planet, shared, entry, altitudes=alts, order=3)
+    np.testing.assert_array_equal([r["exact_v_fps"] for r in rows], np.asarray(exact.speed))
+    np.testing.assert_array_equal([r["exact_theta_deg"] for r in rows], np.asarray(exact.theta_deg))
+    np.testing.assert_allclose([r["series3_v_fps"] for r in rows], s3.speed, rtol=1e-13)
+    np.testing.assert_allclose(
+        [r["series3_theta_deg"] for r in rows], s3.theta_deg, rtol=1e-12, atol=1e-12
+    )

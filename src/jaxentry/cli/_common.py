@@ -149,6 +149,23 @@ def enable_compilation_cache() -> str | None:
     except OSError:  # a read-only home: run without the cache
         return None
     jax.config.update("jax_compilation_cache_dir", path)
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+    # every kernel, the small eager ones too (each would compile again in 10-40 ms)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     return path
+
+
+def enable_program_store() -> str | None:
+    """Keep the compiled solves themselves beside the compilation cache (the CLI's
+    default; :mod:`jaxentry.solvers._program_store`): a second run loads them without
+    tracing them again. ``JAXENTRY_CACHE_DIR=0`` turns it off too. Returns the directory.
+    """
+    from ..solvers._program_store import use_program_store
+
+    path = compilation_cache_dir()
+    if path is None:
+        use_program_store(None)
+        return None
+    store = os.path.join(path, "programs")
+    use_program_store(store)
+    return store

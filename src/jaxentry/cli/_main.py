@@ -14,7 +14,7 @@ from . import _fit as _cli_fit
 from . import _montecarlo as _cli_montecarlo
 from . import _paper as _cli_paper
 from . import _sweep as _cli_sweep
-from ._common import add_progress_flag, enable_compilation_cache
+from ._common import add_progress_flag, enable_compilation_cache, enable_program_store
 
 _COMMANDS = [
     _cli_paper.register,
@@ -48,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     args.argv = list(sys.argv[1:] if argv is None else argv)  # to start again (--distributed)
     # compiled programs persist between runs (JAXENTRY_CACHE_DIR=0 turns it off)
     enable_compilation_cache()
+    enable_program_store()
     try:
         return int(args.func(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback

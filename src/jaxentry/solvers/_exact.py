@@ -29,6 +29,7 @@ from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable
 from ._hints import forward_mode_hint
 from ._limits import Limits, ResolvedLimits, resolve_limits
 from ._options import DEFAULT_ADJOINT, SolverOptions, resolve_options
+from ._program_store import compiled_call
 from ._segments import input_ok, integrate, root_tolerance
 from ._state_model import AbstractStateModel, state_model
 from ._trajectory import Trajectory
@@ -134,7 +135,7 @@ def solve_exact(
     problem = EntryProblem(planet, vehicle, entry)
     alts = None if altitudes is None else as_float(altitudes)
     ts = None if times is None else as_float(times)
-    return _solve(problem, alts, ts, resolved, opts, dense, model)
+    return compiled_call(_solve, problem, alts, ts, resolved, opts, dense, model)
 
 
 def _check_inputs(planet, vehicle, entry, altitudes, times, limits: Limits) -> ResolvedLimits:

@@ -53,6 +53,7 @@ from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._vehicle import Vehicle
+from ._program_store import compiled_call
 from ._quadrature import ChebyshevQuadrature
 from ._segments import sanitise as _sanitise
 from ._trajectory import SeriesDiagnostics, Trajectory
@@ -329,7 +330,7 @@ def solve_series(
     problem, opts = _checked(
         planet, vehicle, entry, altitudes, order, equations, nodes, min_sin_theta, max_eps_rho
     )
-    return _solve(problem, as_float(altitudes), opts)
+    return compiled_call(_solve, problem, as_float(altitudes), opts)
 
 
 def solve_series_orders(
@@ -364,7 +365,8 @@ def solve_series_orders(
     problem, opts = _checked(
         planet, vehicle, entry, altitudes, top, equations, nodes, min_sin_theta, max_eps_rho
     )
-    return _solve_orders(problem, as_float(altitudes), opts, tuple(int(k) for k in orders))
+    orders = tuple(int(k) for k in orders)
+    return compiled_call(_solve_orders, problem, as_float(altitudes), opts, orders)
 
 
 def _checked(planet, vehicle, entry, altitudes, order, equations, nodes, min_sin, max_eps_rho):

@@ -43,6 +43,7 @@ from ..solvers._flight import fly
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
+from ..solvers._program_store import compiled_call
 from ..solvers._state_model import state_model
 from ._grid import Grid, grid_point
 from ._processes import layout
@@ -393,7 +394,8 @@ class _Calls:
             lanes += call
             xs = jtu.tree_map(functools.partial(_padded, lo=lo, hi=hi, size=call), part)
             if self.n_dev == 1:
-                out = _kernel(fn_, self.shared, jtu.tree_map(jnp.asarray, xs), self.batch_size)
+                xs = jtu.tree_map(jnp.asarray, xs)
+                out = compiled_call(_kernel, fn_, self.shared, xs, self.batch_size)
             else:
                 out = _per_device(fn_, self.shared, xs, self.batch_size, self.devices)
             leaves, treedef = jtu.tree_flatten(out)
