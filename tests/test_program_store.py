@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import jaxentry as je
 from jaxentry import paper, solve_exact, solve_series, solve_series_orders
 from jaxentry.solvers import _program_store as store
 
@@ -140,3 +143,32 @@ def test_the_store_keeps_the_most_recently_used_programs(on, monkeypatch):
     _fresh_process(monkeypatch, on)  # the two newest load without compiling
     for k in (3, 2):
         solve_series(planet, vehicle, entry, altitudes=alts[:k], order=1)
+
+
+def test_options_holding_a_users_controller_class_bypass_the_store(on):
+    # a subclass defined here is known to the store by its name only (its code could change
+    # under the same name): the call is traced and compiled as usual, nothing is saved
+    import diffrax
+
+    class MyController(diffrax.PIDController):
+        pass
+
+    planet, vehicle, entry, alts = paper.case(1)
+    opts = je.SolverOptions(stepsize_controller=MyController(rtol=1e-8, atol=1e-10))
+    tr = solve_exact(planet, vehicle, entry, altitudes=alts[:3], options=opts)
+    assert bool(tr.reached.all()) and _files(on) == []
+    plain = je.SolverOptions(stepsize_controller=diffrax.PIDController(rtol=1e-8, atol=1e-10))
+    solve_exact(planet, vehicle, entry, altitudes=alts[:3], options=plain)
+    assert len(_files(on)) == 1
+
+
+def test_the_command_line_turns_the_store_on_only_while_it_runs(tmp_path, monkeypatch):
+    from jaxentry.cli import main
+
+    monkeypatch.setenv("JAXENTRY_CACHE_DIR", str(tmp_path / "cache"))
+    before = store.program_store()
+    assert main(["paper", "--tables", "1", "--no-series", "--format", "csv"]) == 0
+    assert store.program_store() == before  # restored for the rest of this process
+    assert jax.config.jax_compilation_cache_dir  # the suite's own cache (or the CLI's)
+    cache = Path(jax.config.jax_compilation_cache_dir)
+    assert len(list((cache / "programs").glob("*.xla"))) >= 1

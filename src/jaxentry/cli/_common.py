@@ -155,17 +155,17 @@ def enable_compilation_cache() -> str | None:
     return path
 
 
-def enable_program_store() -> str | None:
-    """Keep the compiled solves themselves beside the compilation cache (the CLI's
-    default; :mod:`jaxentry.solvers._program_store`): a second run loads them without
-    tracing them again. ``JAXENTRY_CACHE_DIR=0`` turns it off too. Returns the directory.
+def enable_program_store(cache_dir: str | None) -> str | None:
+    """Keep the compiled solves themselves in ``cache_dir/programs``, beside JAX's
+    compilation cache (the CLI's default; :mod:`jaxentry.solvers._program_store`): a
+    second run loads them without tracing them again. ``cache_dir`` None (the cache is
+    off, ``JAXENTRY_CACHE_DIR=0``) turns the store off too. Returns the directory.
     """
-    from ..solvers._program_store import use_program_store
+    from ..solvers._program_store import program_store, use_program_store
 
-    path = compilation_cache_dir()
-    if path is None:
+    if cache_dir is None:
         use_program_store(None)
         return None
-    store = os.path.join(path, "programs")
-    use_program_store(store)
-    return store
+    use_program_store(os.path.join(cache_dir, "programs"))
+    store = program_store()
+    return None if store is None else str(store)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..solvers._program_store import program_store, use_program_store
 from . import _corridor as _cli_corridor
 from . import _fit as _cli_fit
 from . import _montecarlo as _cli_montecarlo
@@ -47,13 +48,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # to start again (--distributed)
     # compiled programs persist between runs (JAXENTRY_CACHE_DIR=0 turns it off)
-    enable_compilation_cache()
-    enable_program_store()
+    # and the compiled solves too, until the command returns (main may run in a process
+    # that goes on: a test, a notebook)
+    previous = program_store()
+    enable_program_store(enable_compilation_cache())
     try:
         return int(args.func(args) or 0)
     except ValueError as exc:  # bad input: a clear message, no traceback
         print(f"jaxentry {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        use_program_store(previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -17,6 +17,7 @@ skipped, never an error: the call then compiles as usual.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import functools
 import hashlib
@@ -129,9 +130,21 @@ def _check_known(obj, depth: int = 0) -> None:
         return
     if not _trusted_module(type(obj)):
         raise _NotKeyable
-    for x in jax.tree.leaves(obj):  # a trusted pytree leaf (e.g. a static option object)
-        if x is not obj:
+    leaves = jax.tree.leaves(obj)
+    if leaves != [obj]:  # a pytree of trusted type: its parts
+        for x in leaves:
             _check_known(x, depth + 1)
+        return
+    # an object that is a leaf (e.g. the frozen dataclass SolverOptions): its attributes,
+    # which may hold a user's class (a step-size controller subclass, say)
+    if dataclasses.is_dataclass(obj):
+        parts = [getattr(obj, f.name) for f in dataclasses.fields(obj)]
+    elif hasattr(obj, "__dict__"):
+        parts = list(vars(obj).values())
+    else:
+        raise _NotKeyable
+    for x in parts:
+        _check_known(x, depth + 1)
 
 
 def _check_treedef(treedef, depth: int = 0) -> None:
