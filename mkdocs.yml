@@ -134,4 +134,5 @@ nav:
       - jaxentry.dispersions: api/dispersions.md
       - jaxentry.paper: api/paper.md
       - jaxentry.approximations: api/approximations.md
+      - jaxentry.problems: api/problems.md
       - jaxentry.plot: api/plot.md

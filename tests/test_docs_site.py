@@ -46,6 +46,7 @@ _NAMESPACES = (*PUBLIC, "plot")
 _SOLVES = re.compile(
     r"\bje\.(solve_exact|solve_series|series_terms|metrics|sweep|corridor|fit_lift_program"
     r"|optimise_program|sensitivities|monte_carlo|fly_guided|tracking_reference)\("
+    r"|\.solve\("  # an OptimalEntryProblem of jaxentry.problems: optimise_program
 )
 
 

@@ -31,6 +31,7 @@ PUBLIC = (
     "dispersions",
     "paper",
     "approximations",
+    "problems",
 )
 PLOTTING = ("matplotlib",)
 SRC = Path(jaxentry.__file__).parent

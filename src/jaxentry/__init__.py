@@ -16,6 +16,7 @@ from . import (
     guidance,
     paper,
     planets,
+    problems,
     programs,
 )
 from .core._status import (
@@ -121,6 +122,7 @@ __all__ = [
     "TrackingReference",
     "paper",
     "planets",
+    "problems",
     "programs",
     "fit_lift_program",
     "Constraint",

@@ -1,0 +1,160 @@
+"""Classical optimal-entry problems, posed for :func:`jaxentry.optimise_program`.
+
+:func:`shuttle_max_crossrange` is Betts' Space Shuttle maximum-crossrange re-entry
+(J. T. Betts, *Practical Methods for Optimal Control and Estimation Using Nonlinear
+Programming*, 2nd ed., SIAM 2010, sec. 6.1; also a dymos example): the orbiter glides from
+260,000 ft at 25,600 ft/s and -1 deg, heading east from the equator, over a spherical,
+non-rotating Earth with an exponential atmosphere, to 80,000 ft, 2,500 ft/s and -5 deg,
+and the angle of attack and bank angle are chosen to end as far north as possible.
+Betts' optimum (collocation): final latitude 34.1412 deg at 2,008.59 s; with the wing
+leading-edge heat rate limited to 70 BTU/ft^2/s, 30.6255 deg at 2,198.67 s.
+
+Here both controls are piecewise-linear schedules in speed (``knots`` values each, the
+flight is monotone in speed), the final time is free (the flight ends at the 80,000 ft
+floor) and the terminal speed and flight-path angle are equality constraints (each as a
+pair of inequalities). Units: ft, slug, s (Betts' own).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
+
+import jax.numpy as jnp
+import numpy as np
+
+from ..models._atmosphere import Exponential
+from ..models._planet import Planet
+from ..models._programs import AngleOfAttack, PiecewiseLinear
+from ..models._state_3d import EntryState3D
+from ..models._vehicle import Vehicle
+from ._optimise import Constraint, OptimiseResult, final_speed_window, optimise_program
+
+__all__ = ["OptimalEntryProblem", "shuttle_max_crossrange", "shuttle_aero", "shuttle_heat_rate"]
+
+# Betts' data (ft, slug, s, lb): Earth, atmosphere, vehicle
+_RADIUS = 20_902_900.0  # ft
+_MU = 0.14076539e17  # ft^3/s^2
+_RHO0 = 0.002378  # slug/ft^3
+_SCALE_HEIGHT = 23_800.0  # ft
+_WEIGHT = 203_000.0  # lb
+_G0 = 32.174  # ft/s^2
+_AREA = 2_690.0  # ft^2
+_CL = (-0.20704, 0.029244)  # C_L = a0 + a1 alpha [deg]
+_CD = (0.07854, -0.61592e-2, 0.621408e-3)  # C_D = b0 + b1 alpha + b2 alpha^2 [deg]
+_QA = (1.0672181, -0.19213774e-1, 0.21286289e-3, -0.10117249e-5)
+
+
+def shuttle_aero(alpha: Any, params: Any = None) -> tuple[Any, Any]:
+    """Betts' orbiter aerodynamics: (C_L, C_D) of the angle of attack ``alpha`` [rad]
+    (his fits are in degrees: C_L = -0.20704 + 0.029244 a, C_D = 0.07854 - 0.0061592 a
+    + 0.000621408 a^2)."""
+    a = jnp.rad2deg(alpha)
+    return _CL[0] + _CL[1] * a, _CD[0] + _CD[1] * a + _CD[2] * a**2
+
+
+def shuttle_heat_rate(density: Any, speed: Any, alpha: Any) -> Any:
+    """Betts' wing leading-edge heat rate [BTU/ft^2/s] of density [slug/ft^3], speed
+    [ft/s] and angle of attack [rad]: ``q_a(alpha) * 17700 sqrt(rho) (1e-4 v)^3.07``.
+    (Not yet a metric of the flight: the heat-limited problem is not posed here.)"""
+    a = jnp.rad2deg(alpha)
+    q_a = _QA[0] + _QA[1] * a + _QA[2] * a**2 + _QA[3] * a**3
+    return q_a * 17_700.0 * jnp.sqrt(density) * (1e-4 * speed) ** 3.07
+
+
+def _alpha_values(aero: AngleOfAttack):
+    return aero.angle.values
+
+
+class OptimalEntryProblem(NamedTuple):
+    """An optimal-entry problem in :func:`jaxentry.optimise_program`'s terms.
+
+    ``solve(**kwargs)`` runs it (keywords go to ``optimise_program``); ``published`` is
+    the reference optimum of the objective (in the objective's units) and
+    ``published_time`` its final time [time], both from ``source``.
+    """
+
+    planet: Planet
+    vehicle: Vehicle
+    entry: EntryState3D
+    bank: PiecewiseLinear
+    objective: str
+    maximise: bool
+    constraints: Sequence[Constraint]
+    parameters: Callable[[Any], Any]
+    floor_altitude: float
+    published: float
+    published_time: float
+    source: str
+
+    def solve(self, **kwargs) -> OptimiseResult:
+        """:func:`jaxentry.optimise_program` on this problem."""
+        return optimise_program(
+            self.planet,
+            self.vehicle,
+            self.entry,
+            bank=self.bank,
+            objective=self.objective,
+            maximise=self.maximise,
+            constraints=self.constraints,
+            parameters=self.parameters,
+            floor_altitude=self.floor_altitude,
+            **kwargs,
+        )
+
+
+def shuttle_max_crossrange(
+    knots: int = 20, *, alpha_deg: float = 17.4, bank_deg: tuple[float, float] = (-75.0, 0.0)
+) -> OptimalEntryProblem:
+    """Betts' Space Shuttle maximum-crossrange re-entry (see the module docstring).
+
+    Arguments:
+        knots: speed knots of each control schedule (evenly spaced over 2,400-25,700 ft/s).
+        alpha_deg: the initial guess of the angle of attack [deg], at every knot (Betts'
+            and dymos' 17.4 deg).
+        bank_deg: the initial bank angle [deg] at entry speed and at the final speed,
+            linear between (dymos' guess, -75 to 0 deg; negative turns north).
+
+    Returns:
+        An :class:`OptimalEntryProblem` in ft, slug, s: maximise ``final_latitude`` [rad]
+        subject to final speed = 2,500 ft/s and final flight-path angle = -5 deg at the
+        80,000 ft floor. ``published`` = 34.1412 deg (in rad), ``published_time`` =
+        2,008.59 s. The heat-limited variant (30.6255 deg) needs Betts' alpha-dependent
+        heat rate (:func:`shuttle_heat_rate`) as a metric of the flight, which the
+        metrics flight does not carry yet.
+    """
+    if not isinstance(knots, int) or isinstance(knots, bool) or knots < 2:
+        raise ValueError(f"knots must be an int >= 2; got {knots!r}")
+    planet = Planet(
+        _RADIUS, _MU, Exponential(_RHO0, _SCALE_HEIGHT), standard_gravity=_G0
+    )  # no rotation, no J2: Betts' model
+    speeds = np.linspace(2_400.0, 25_700.0, knots)
+    alpha = PiecewiseLinear(speeds, np.full(knots, np.deg2rad(alpha_deg)), variable="speed")
+    start, end = bank_deg
+    bank = PiecewiseLinear(
+        speeds, np.deg2rad(np.linspace(end, start, knots)), variable="speed"
+    )  # values at increasing speed: the final bank first
+    vehicle = Vehicle(aero=AngleOfAttack(alpha, shuttle_aero), area_over_mass=_AREA * _G0 / _WEIGHT)
+    entry = EntryState3D.from_degrees(260_000.0, 25_600.0, -1.0, 0.0, 0.0, 90.0)
+    gamma_f = float(np.deg2rad(-5.0))
+    constraints = [
+        *final_speed_window(2_500.0, 2_500.0),
+        Constraint("final_flight_path_angle >= -5 deg", "final_flight_path_angle", gamma_f,
+                   upper=False),
+        Constraint("final_flight_path_angle <= -5 deg", "final_flight_path_angle", gamma_f),
+    ]  # fmt: skip
+    return OptimalEntryProblem(
+        planet=planet,
+        vehicle=vehicle,
+        entry=entry,
+        bank=bank,
+        objective="final_latitude",
+        maximise=True,
+        constraints=constraints,
+        parameters=_alpha_values,
+        floor_altitude=80_000.0,
+        published=float(np.deg2rad(34.1412)),
+        published_time=2_008.59,
+        source="Betts, Practical Methods for Optimal Control and Estimation Using "
+        "Nonlinear Programming, 2nd ed. (SIAM 2010), sec. 6.1",
+    )

@@ -1,0 +1,95 @@
+"""Betts' Space Shuttle maximum-crossrange re-entry, posed with ``optimise_program``,
+against the published optimum and against Betts' equations integrated by scipy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import jaxentry as je
+from jaxentry.problems import shuttle_aero, shuttle_heat_rate, shuttle_max_crossrange
+
+
+def _betts_final_state(alpha, bank, knots):
+    """Betts' equations as printed (h, longitude, latitude, v, gamma, psi; ft, slug, s),
+    the controls interpolated in speed, flown to 80,000 ft: final (latitude, v, gamma)."""
+    re_, mu, rho0, hs = 20_902_900.0, 0.14076539e17, 0.002378, 23_800.0
+    m, area = 203_000.0 / 32.174, 2_690.0
+
+    def rhs(t, y):
+        h, _, lat, v, gam, psi = y
+        a = np.interp(v, knots, alpha)
+        b = np.interp(v, knots, bank)
+        deg = np.rad2deg(a)
+        cl = -0.20704 + 0.029244 * deg
+        cd = 0.07854 - 0.61592e-2 * deg + 0.621408e-3 * deg**2
+        r = re_ + h
+        g = mu / r**2
+        q = 0.5 * rho0 * np.exp(-h / hs) * v**2 * area
+        return [
+            v * np.sin(gam),
+            v * np.cos(gam) * np.sin(psi) / (r * np.cos(lat)),
+            v * np.cos(gam) * np.cos(psi) / r,
+            -q * cd / m - g * np.sin(gam),
+            q * cl * np.cos(b) / (m * v) + np.cos(gam) * (v / r - g / v),
+            q * cl * np.sin(b) / (m * v * np.cos(gam))
+            + v * np.cos(gam) * np.sin(psi) * np.tan(lat) / r,
+        ]
+
+    def floor(t, y):
+        return y[0] - 80_000.0
+
+    floor.terminal, floor.direction = True, -1
+    y0 = [260_000.0, 0.0, 0.0, 25_600.0, np.deg2rad(-1.0), np.deg2rad(90.0)]
+    sol = solve_ivp(rhs, (0, 4000), y0, method="DOP853", rtol=1e-12, atol=1e-9, events=floor)
+    yf = sol.y_events[0][0]
+    return yf[2], yf[3], yf[4], sol.t_events[0][0]
+
+
+def test_the_problem_flies_betts_model_and_checks_its_arguments():
+    prob = shuttle_max_crossrange(8)
+    m = je.metrics(prob.planet, prob.vehicle, prob.entry, bank=prob.bank, floor_altitude=8e4)
+    knots = np.asarray(prob.bank.knots)
+    lat, v, gam, tf = _betts_final_state(
+        np.asarray(prob.vehicle.aero.angle.values), np.asarray(prob.bank.values), knots
+    )
+    assert int(m.status) == int(je.Status.HIT_FLOOR)
+    np.testing.assert_allclose(float(m.final_latitude), lat, rtol=1e-8)
+    np.testing.assert_allclose(float(m.final_speed), v, rtol=1e-8)
+    np.testing.assert_allclose(float(m.final_flight_path_angle), gam, rtol=1e-7)
+    np.testing.assert_allclose(float(m.time_of_flight), tf, rtol=1e-8)
+    cl, cd = shuttle_aero(np.deg2rad(17.4))
+    assert abs(float(cl) - (-0.20704 + 0.029244 * 17.4)) < 1e-15 and float(cd) > 0
+    # Betts' heat rate at 17.4 deg, 200,000 ft, 20,000 ft/s: the polynomial times q_r
+    rho = 0.002378 * np.exp(-200_000 / 23_800)
+    q_a = 1.0672181 - 0.19213774e-1 * 17.4 + 0.21286289e-3 * 17.4**2 - 0.10117249e-5 * 17.4**3
+    np.testing.assert_allclose(
+        float(shuttle_heat_rate(rho, 20_000.0, np.deg2rad(17.4))),
+        q_a * 17_700 * np.sqrt(rho) * 2.0**3.07,
+        rtol=1e-14,
+    )
+    with pytest.raises(ValueError, match="knots must be an int >= 2"):
+        shuttle_max_crossrange(1)
+
+
+@pytest.mark.slow
+def test_betts_shuttle_maximum_crossrange_reaches_the_published_optimum():
+    prob = shuttle_max_crossrange(20)
+    opt = prob.solve()
+    assert opt.feasible and opt.converged, opt.message
+    # Betts' collocation optimum, 34.1412 deg: within 1e-3 relative (measured 7e-5)
+    assert abs(opt.objective - prob.published) / prob.published < 1e-3
+    assert opt.objective < prob.published * (1 + 1e-4)  # a parametrised control cannot beat it
+    m = je.metrics(prob.planet, opt.vehicle, prob.entry, bank=opt.bank, floor_altitude=8e4)
+    assert abs(float(m.final_speed) - 2_500.0) < 1e-2
+    assert abs(np.rad2deg(float(m.final_flight_path_angle)) + 5.0) < 1e-4
+    assert abs(float(m.time_of_flight) - prob.published_time) / prob.published_time < 1e-2
+    # the optimum's controls flown through Betts' equations in scipy: the same end
+    lat, v, gam, _ = _betts_final_state(
+        np.asarray(opt.vehicle.aero.angle.values),
+        np.asarray(opt.bank.values),
+        np.asarray(opt.bank.knots),
+    )
+    np.testing.assert_allclose(opt.objective, lat, rtol=1e-8)
+    np.testing.assert_allclose(float(m.final_speed), v, rtol=1e-8)
