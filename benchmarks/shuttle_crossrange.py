@@ -21,7 +21,7 @@ from _common import write
 from scipy.integrate import solve_ivp
 
 import jaxentry as je
-from jaxentry.problems import shuttle_aero
+from jaxentry.problems import shuttle_aero, shuttle_max_crossrange
 
 
 def betts_flight(alpha, bank, knots):
@@ -60,7 +60,7 @@ def betts_flight(alpha, bank, knots):
 
 
 def run(knots: int) -> dict:
-    prob = je.problems.shuttle_max_crossrange(knots)
+    prob = shuttle_max_crossrange(knots)
     t0 = time.perf_counter()
     opt = prob.solve()
     wall = time.perf_counter() - t0

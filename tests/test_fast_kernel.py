@@ -394,3 +394,22 @@ def test_an_entry_climbing_at_the_exit_altitude_skips_out_at_once(options):
     assert np.all(np.asarray(m.ok))
     assert np.all(status[3:] == je.Status.HIT_FLOOR)
     assert np.all(np.asarray(m.time_of_flight)[3:] > 100.0)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="known: an entry exactly at the exit altitude, descending by a hair, dips and "
+    "climbs out 8 s later (the fast kernel); the diffrax path reports the exit at t = 0",
+)
+def test_an_entry_descending_from_the_exit_altitude_exits_when_it_climbs_back():
+    # found by the hypothesis test above when its examples changed (160.102 km, 8,267 m/s,
+    # -0.03125 deg, ballistic, beta 30 kg/m^2): both kernels say SKIPPED_OUT, but at
+    # 8.05 s (fast) and 0 s (diffrax)
+    h, v, g = jnp.array([160102.0]), jnp.array([8267.0]), jnp.deg2rad(jnp.array([-0.03125]))
+    fast, ref = _both(h, v, g, jnp.array([0.0]), jnp.array([30.0]))
+    assert int(fast.status[0]) == int(ref.status[0]) == je.Status.SKIPPED_OUT
+    assert float(fast.time_of_flight[0]) > 1.0
+    np.testing.assert_allclose(
+        float(ref.time_of_flight[0]), float(fast.time_of_flight[0]), rtol=1e-6
+    )

@@ -16,7 +16,6 @@ from . import (
     guidance,
     paper,
     planets,
-    problems,
     programs,
 )
 from .core._status import (
@@ -122,7 +121,6 @@ __all__ = [
     "TrackingReference",
     "paper",
     "planets",
-    "problems",
     "programs",
     "fit_lift_program",
     "Constraint",

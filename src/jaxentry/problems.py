@@ -1,5 +1,6 @@
 """Public namespace ``jaxentry.problems``: re-exports
-:mod:`jaxentry.studies._optimal_entry_problems`."""
+:mod:`jaxentry.studies._optimal_entry_problems` (``import jaxentry.problems``: not
+imported by ``import jaxentry``)."""
 
 from .studies import _optimal_entry_problems as _impl
 from .studies._optimal_entry_problems import (
