@@ -4,9 +4,10 @@ The same batch of entries (Earth, rotating with J2; 120 km, 7,000-7,800 m/s, -1.
 deg, random latitudes and headings; L/D 0.3 banked 45 deg right; output states at 100 s
 and 200 s) solved by:
 
-* jaxentry 3-DOF: ``jax.vmap`` of ``solve_exact`` with an ``EntryState3D``;
+* jaxentry 3-DOF: ``jax.vmap`` of ``solve_exact`` with an ``EntryState3D``, on the
+  diffrax path (the default) and on the fast kernel (``SolverOptions(kernel="fast")``);
 * jaxentry planar: the same entries' planar states (the paper's model: no rotation, no
-  bank), the same outputs, for the cost of the three lateral states;
+  bank), the same outputs, for the cost of the three lateral states (both kernels);
 * scipy: ``solve_ivp(DOP853)`` per trajectory in the inertial Cartesian frame
   (``tests/reference_three_dof.py``, the test suite's independent reference), a Python
   loop over a subset.
@@ -56,6 +57,11 @@ def entries(n: int, seed: int = 0) -> je.EntryState3D:
     )
 
 
+def _relative_gap(a, b) -> float:
+    a, b = np.asarray(a), np.asarray(b)
+    return float(np.nanmax(np.abs(a - b) / np.maximum(np.abs(b), 1e-3)))
+
+
 def jax_rates(batch, rtol: float) -> dict:
     tol = dict(rtol=rtol, atol=rtol / 100)
     three = jax.jit(
@@ -64,9 +70,21 @@ def jax_rates(batch, rtol: float) -> dict:
     planar = jax.jit(
         jax.vmap(lambda e: je.solve_exact(PLANET, VEHICLE, e.planar, times=TIMES, **tol))
     )
+    fast = je.SolverOptions(kernel="fast", **tol)
+    three_fast = jax.jit(
+        jax.vmap(lambda e: je.solve_exact(PLANET, VEHICLE, e, bank=BANK, times=TIMES, options=fast))
+    )
+    planar_fast = jax.jit(
+        jax.vmap(lambda e: je.solve_exact(PLANET, VEHICLE, e.planar, times=TIMES, options=fast))
+    )
     n = int(batch.altitude.shape[0])
     out = {}
-    for name, fn in (("three_dof", three), ("planar", planar)):
+    for name, fn in (
+        ("three_dof", three),
+        ("planar", planar),
+        ("three_dof_fast_kernel", three_fast),
+        ("planar_fast_kernel", planar_fast),
+    ):
         t0 = time.perf_counter()
         res = jax.block_until_ready(fn(batch))
         first = time.perf_counter() - t0
@@ -78,6 +96,13 @@ def jax_rates(batch, rtol: float) -> dict:
         }
         if name == "three_dof":
             out["_three_dof_states"] = res  # for the comparison with heyoka (not written)
+        if name == "three_dof_fast_kernel":
+            keys = ("altitude", "speed", "flight_path_angle", "longitude", "latitude", "heading")
+            ref_states = out["_three_dof_states"]
+            out[name]["max_relative_difference_from_diffrax_path"] = max(
+                _relative_gap(getattr(res, k), getattr(ref_states, k)) for k in keys
+            )
+            out["_three_dof_fast_states"] = res
     out["three_dof_over_planar"] = (
         out["three_dof"]["us_per_trajectory"] / out["planar"]["us_per_trajectory"]
     )
@@ -126,8 +151,12 @@ def main() -> None:
         r = jax_rates(batch, rtol)
         r["scipy_dop853"] = scipy_rate(batch, rtol, m=20)
         r["heyoka"] = heyoka_rate(batch, rtol, r.pop("_three_dof_states"))
+        r["heyoka_fast_kernel"] = heyoka_rate(batch, rtol, r.pop("_three_dof_fast_states"))
         r["three_dof_over_heyoka"] = (
             r["three_dof"]["us_per_trajectory"] / r["heyoka"]["us_per_trajectory"]
+        )
+        r["three_dof_fast_kernel_over_heyoka"] = (
+            r["three_dof_fast_kernel"]["us_per_trajectory"] / r["heyoka"]["us_per_trajectory"]
         )
         r["scipy_over_three_dof"] = (
             r["scipy_dop853"]["us_per_trajectory"] / r["three_dof"]["us_per_trajectory"]
@@ -139,7 +168,9 @@ def main() -> None:
               f"({r['scipy_over_three_dof']:.0f}x the 3-DOF), heyoka "
               f"{r['heyoka']['us_per_trajectory']:.1f} (build {r['heyoka']['build_s']:.1f} s; "
               f"3-DOF {r['three_dof_over_heyoka']:.1f}x it; max difference "
-              f"{r['heyoka']['max_difference_from_three_dof']:.1e})")  # fmt: skip
+              f"{r['heyoka']['max_difference_from_three_dof']:.1e}); 3-DOF fast kernel "
+              f"{r['three_dof_fast_kernel']['us_per_trajectory']:.1f} us/traj "
+              f"({r['three_dof_fast_kernel_over_heyoka']:.1f}x heyoka)")  # fmt: skip
     print(write("three_dof", results))
 
 

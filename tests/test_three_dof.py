@@ -76,13 +76,13 @@ def _params(planet, vehicle):
 
 
 @functools.cache
-def _batched_times_solve():
+def _batched_times_solve(kernel: str = "diffrax"):
     """One compiled batch solve at output times (shared by the tests below)."""
 
     @eqx.filter_jit
     def solve(planet, vehicle, entry, sigma, times):
         def one(p, v, e, s):
-            return je.solve_exact(p, v, e, bank=s, times=times, **TIGHT)
+            return je.solve_exact(p, v, e, bank=s, times=times, kernel=kernel, **TIGHT)
 
         return jax.vmap(one)(planet, vehicle, entry, sigma)
 
@@ -124,12 +124,13 @@ def _random_cases(n, seed):
     return planets, vehicles, entries, np.array(sigmas)
 
 
-def test_against_inertial_cartesian_reference():
+@pytest.mark.parametrize("kernel", ["diffrax", "fast"])
+def test_against_inertial_cartesian_reference(kernel):
     """Random rotating, oblate, banked cases: every state to 1e-7 of the scipy reference
-    integrated in the inertial Cartesian frame."""
+    integrated in the inertial Cartesian frame, on either integrator."""
     planets, vehicles, entries, sigmas = _random_cases(6, seed=11)
     times = jnp.array([20.0, 60.0, 120.0, 180.0])
-    out = _batched_times_solve()(
+    out = _batched_times_solve(kernel)(
         _stack(planets), _stack(vehicles), _stack(entries), jnp.asarray(sigmas), times
     )
     assert np.all(np.asarray(out.reached)), out.status
@@ -202,10 +203,11 @@ def _jacobi(pr, alt, lat, speed):
 # --------------------------------------------------------------------------------------
 # gradients
 # --------------------------------------------------------------------------------------
-def test_gradients_match_central_differences():
+@pytest.mark.parametrize("kernel", ["diffrax", pytest.param("fast", marks=pytest.mark.slow)])
+def test_gradients_match_central_differences(kernel):
     """d(crossrange, latitude, downrange at 150 s) / d(bank magnitude, reversal time,
     rotation rate, a C_D value of an aero table) by reverse mode against central
-    differences."""
+    differences, on either integrator."""
     entry = je.EntryState3D.from_degrees(120e3, 7300.0, -2.0, 30.0, 20.0, 60.0)
     times = jnp.array([150.0])
     speeds = jnp.array([3000.0, 5000.0, 6500.0, 7500.0])
@@ -219,7 +221,7 @@ def test_gradients_match_central_differences():
         vehicle = je.Vehicle(aero=aero, area_over_mass=0.008)
         bank = Reversals(ConstantSchedule(magnitude), jnp.stack([switch]), width=5.0)
         t = je.solve_exact(planet, vehicle, entry, bank=bank, times=times, rtol=1e-11,
-                           atol=1e-13)  # fmt: skip
+                           atol=1e-13, kernel=kernel)  # fmt: skip
         return jnp.stack([t.crossrange[0] / 1e3, t.latitude[0], t.downrange[0] / 1e3])
 
     x0 = jnp.array([np.deg2rad(60.0), 70.0, 7.292115e-5, 1.2])
@@ -300,8 +302,8 @@ def test_bad_input_named():
     ok = je.EntryState3D.from_degrees(120e3, 7000.0, -3.0)
     with pytest.raises(ValueError, match="bank applies to the 3-DOF"):
         je.solve_exact(EARTH, VEHICLE, ok.planar, times=[10.0], bank=0.5)
-    with pytest.raises(ValueError, match="kernel='fast'"):
-        je.solve_exact(EARTH, VEHICLE, ok, times=[10.0], kernel="fast")
+    with pytest.raises(ValueError, match="kernel='fast' runs metrics on the planar"):
+        je.metrics(EARTH, VEHICLE, ok, kernel="fast")  # (solve_exact runs it)
     with pytest.raises(ValueError, match="equations"):
         je.solve_exact(EARTH, VEHICLE, ok, times=[10.0], equations="reduced")
     with pytest.raises(ValueError, match="bank must be"):
@@ -549,3 +551,45 @@ def test_corridor_on_the_3dof_model():
     with pytest.raises(ValueError, match="leading axis length"):  # 2 speeds, 3 headings
         je.corridor(EARTH, VEHICLE, 120e3, jnp.array([1.1e4, 1.2e4]), heading=jnp.zeros(3),
                     **CORRIDOR)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_the_fast_kernel_solves_the_3dof_model_as_the_diffrax_path_does():
+    # altitude, time and dense outputs, a reversal program over the rotating, oblate
+    # Earth; a steep dive ending vertical, a skip-out and a bad element in one batch
+    entry = je.EntryState3D.from_degrees(120e3, 7400.0, -2.5, 30.0, 20.0, 60.0)
+    bank = Reversals(ConstantSchedule(np.deg2rad(50.0)), jnp.array([80.0, 160.0]), width=5.0)
+    alts = jnp.array([100e3, 70e3, 50e3, 30e3])
+    times = jnp.array([50.0, 150.0, 250.0])
+    out = {}
+    for kernel in ("diffrax", "fast"):
+        out[kernel] = je.solve_exact(
+            EARTH, VEHICLE, entry, bank=bank, altitudes=alts, times=times, dense=16,
+            rtol=1e-10, atol=1e-12, kernel=kernel,
+        )  # fmt: skip
+    a, b = out["diffrax"], out["fast"]
+    assert bool(a.reached.all()) and bool(b.reached.all())
+    for name in ("altitude", "speed", "flight_path_angle", "longitude", "latitude", "heading",
+                 "time", "crossrange", "downrange"):  # fmt: skip
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        assert _rel(y, x, floor=1e-3) < 1e-8, name
+    # one batch: a lift-down dive steepening to vertical, a lift-up skip-out, a negative
+    # speed (a bad element: its own status, the others unharmed)
+    batch = je.EntryState3D.from_degrees(
+        jnp.array([120e3, 120e3, 120e3]), jnp.array([3000.0, 10500.0, -1.0]),
+        jnp.array([-60.0, -1.0, -2.0]), jnp.zeros(3), jnp.zeros(3), jnp.full(3, 90.0),
+    )  # fmt: skip
+    banks = jnp.array([np.pi, 0.0, 0.0])
+    ends = {}
+    for kernel in ("diffrax", "fast"):
+        tr = jax.vmap(
+            lambda e, s, kernel=kernel: je.solve_exact(
+                EARTH, VEHICLE, e, bank=s, times=jnp.array([3000.0]), kernel=kernel
+            )
+        )(batch, banks)
+        ends[kernel] = ([int(x) for x in tr.status], np.asarray(tr.final_time))
+    assert ends["fast"][0] == ends["diffrax"][0]
+    assert ends["fast"][0] == [je.Status.VERTICAL, je.Status.SKIPPED_OUT, je.Status.INVALID_INPUT]
+    np.testing.assert_allclose(ends["fast"][1][:2], ends["diffrax"][1][:2], rtol=1e-7)
+    with pytest.raises(ValueError, match="metrics on the planar equations only"):
+        je.metrics(EARTH, VEHICLE, entry, bank=bank, kernel="fast")

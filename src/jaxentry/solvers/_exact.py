@@ -131,7 +131,7 @@ def solve_exact(
     resolved = _check_inputs(planet, vehicle, entry, altitudes, times, lim)
     if dense is not None and (not isinstance(dense, int) or dense < 2):
         raise ValueError(f"dense must be an int >= 2; got {dense!r}")
-    model = state_model(entry, bank, opts, planet.atmosphere)
+    model = state_model(entry, bank, opts, planet.atmosphere, fast_3dof=True)
     problem = EntryProblem(planet, vehicle, entry)
     alts = None if altitudes is None else as_float(altitudes)
     ts = None if times is None else as_float(times)
@@ -235,14 +235,15 @@ def _solve(
     pieces_y, pieces_t, pieces_ok = [], [], []
     t_end, y_end, status = jnp.zeros(()), y0, status0
 
-    fast = opts.use_fast_kernel and model.fast_kernel
+    # solve_exact's outputs run on the fast kernel for either state model
+    fast = opts.use_fast_kernel
     if fast:
         from ._fast_exact import fast_outputs
 
         def fast_piece(targets, by_time, t_stop):
             ys, tks, rk, st, t_fin, y_fin = fast_outputs(
                 problem, y0, targets, by_time, t_stop, status0, args.r_floor, args.r_exit,
-                args.v_min, opts,
+                args.v_min, opts, None if model.fast_kernel else model,
             )  # fmt: skip
             ys = jnp.where(rk[:, None], ys, jnp.nan)
             tks = jnp.where(rk, tks, jnp.nan)

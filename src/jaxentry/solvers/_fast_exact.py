@@ -25,7 +25,7 @@ from ._options import SolverOptions, working_eps
 
 __all__ = ["fast_outputs"]
 
-_TERMINAL = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)
+_TERMINAL = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED, Status.VERTICAL)
 
 
 def fast_outputs(
@@ -39,18 +39,26 @@ def fast_outputs(
     r_exit,
     v_min,
     opts: SolverOptions,
+    model=None,
 ):
     """States at ``targets`` (dimensionless radii, descending, or times, increasing).
 
     Integrates from (0, ``y0``) until the last target is reached, a terminal event, or
-    ``t_stop``. Returns (ys (K, 5), ts (K,), reached (K,), status, t_end, y_end); the
-    status is ``REACHED`` after the last target, else why the flight ended (for
-    ``by_time``, ``TIME_LIMIT`` at ``t_stop``).
+    ``t_stop``. Returns (ys (K, n_state), ts (K,), reached (K,), status, t_end, y_end);
+    the status is ``REACHED`` after the last target, else why the flight ended (for
+    ``by_time``, ``TIME_LIMIT`` at ``t_stop``). ``model`` (a state model of
+    :mod:`._state_model`, default the planar equations) gives the vector field and the
+    vertical-flight margin (the 3-DOF model's ``Status.VERTICAL``).
     """
     n = targets.shape[0]
 
     def vf(t, y):
-        return time_vector_field(t, y, problem, opts.equations)
+        if model is None:
+            return time_vector_field(t, y, problem, opts.equations)
+        return model.vector_field(t, y, problem, opts.equations)
+
+    def margin(y):  # > 0 while not vertical (the planar model: always 1)
+        return jnp.ones(()) if model is None else model.vertical_margin(y)
 
     def crossed(t1, y1):
         return (t1 >= targets) if by_time else (y1[0] <= targets)
@@ -71,6 +79,7 @@ def fast_outputs(
         reached = reached | new
         ya = step.y0
         event = jnp.where(reached[-1], Status.REACHED, RUNNING)
+        event = jnp.where((margin(ya) > 0) & (margin(y1) <= 0), Status.VERTICAL, event)
         event = jnp.where(v_min >= y1[1], Status.MIN_SPEED, event)
         event = jnp.where((ya[0] <= r_exit) & (y1[0] > r_exit), Status.SKIPPED_OUT, event)
         event = jnp.where(r_floor >= y1[0], Status.HIT_FLOOR, event)
@@ -120,7 +129,13 @@ def fast_outputs(
     # the end: the terminal event (or the last target) inside the last step
     last = _rebuild(vf, last_anchor)
     terminal = jnp.isin(status, jnp.asarray(_TERMINAL + (Status.REACHED,)))
-    events = terminal_events(last, r_floor, r_exit, v_min)
+    events = terminal_events(last, r_floor, r_exit, v_min) + (
+        (
+            Status.VERTICAL,
+            (margin(last.y0) > 0) & (margin(last.y1) <= 0),
+            lambda th, s: margin(interpolate(s, th)),
+        ),
+    )
     events = tuple((st, terminal & f, g) for st, f, g in events)
     theta_end, end_status = event_crossing(last, status, events)
     t_cut = last.t0 + theta_end * last.h

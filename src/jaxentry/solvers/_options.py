@@ -73,7 +73,8 @@ class SolverOptions:
         stop_at_apex: end ``metrics`` at the first apex after a periapsis (``metrics`` only).
         kernel: ``"diffrax"`` (default in this release), ``"fast"`` or ``"auto"``: which
             integrator runs
-            ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``). ``"fast"`` is
+            ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``; the planar model)
+            and ``solve_exact`` (either model: its 3-DOF solve too). ``"fast"`` is
             :mod:`jaxentry.solvers._kernel`: one Tsit5 integration per flight in one
             loop, the events found after it on the dense output (no restart per event);
             it needs the default solver (``Tsit5``), controller and root finder and a

@@ -224,10 +224,14 @@ class ThreeDOF(AbstractStateModel):
         )
 
 
-def state_model(entry, bank, opts: SolverOptions, atmosphere=None) -> AbstractStateModel:
+def state_model(
+    entry, bank, opts: SolverOptions, atmosphere=None, *, fast_3dof: bool = False
+) -> AbstractStateModel:
     """The state model of ``entry``: planar for an ``EntryState``, 3-DOF (with ``bank``)
     for an ``EntryState3D``; checks the options each allows, and (given the planet's
-    ``atmosphere``) that a bank program in Mach has an atmosphere with temperature."""
+    ``atmosphere``) that a bank program in Mach has an atmosphere with temperature.
+    ``fast_3dof``: the caller runs the 3-DOF model on the fast kernel too
+    (``solve_exact``; the metrics flight's fast kernel is planar only)."""
     if not isinstance(entry, EntryState3D):
         if bank is not None:
             raise ValueError(
@@ -235,10 +239,11 @@ def state_model(entry, bank, opts: SolverOptions, atmosphere=None) -> AbstractSt
                 "model steers with its aero model (e.g. programs.BankModulated)"
             )
         return Planar()
-    if opts.kernel == "fast":
+    if opts.kernel == "fast" and not fast_3dof:
         raise ValueError(
-            "kernel='fast' integrates the planar equations only; the 3-DOF model "
-            "(EntryState3D) runs on the diffrax path (kernel='auto' or 'diffrax')"
+            "kernel='fast' runs metrics on the planar equations only; the 3-DOF model "
+            "(EntryState3D) runs on the diffrax path (kernel='auto' or 'diffrax'); "
+            "solve_exact runs either model on the fast kernel"
         )
     if opts.equations != "full":
         raise ValueError(
