@@ -80,3 +80,17 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("extended") is not None:
             item.add_marker(pytest.mark.slow)
+
+
+# --- hypothesis: the same examples on every run ---------------------------------------------
+# The property tests run with derandomize=True: the same examples every run. Hypothesis
+# (6.131+) also mixes in literals it finds in the local modules loaded at the time (this
+# repository's own), so the examples changed with the source and with which modules an xdist
+# worker had imported before the test (measured: importing one more jaxentry module changed
+# them). That pool is turned off here, so the examples depend on the tests alone.
+try:
+    from hypothesis.internal.conjecture import providers as _hypothesis_providers
+
+    _hypothesis_providers._get_local_constants = lambda: _hypothesis_providers._local_constants
+except (ImportError, AttributeError):  # another hypothesis: nothing to turn off
+    pass

@@ -118,7 +118,13 @@ _BATCH = 8
 _entries = st.tuples(
     st.lists(st.floats(60e3, 200e3), min_size=_BATCH, max_size=_BATCH),
     st.lists(st.floats(2e3, 12e3), min_size=_BATCH, max_size=_BATCH),
-    st.lists(st.floats(-15.0, 2.0), min_size=_BATCH, max_size=_BATCH),
+    # (leaving out a descent shallower than 0.1 deg from the exit altitude: the strict xfail
+    # test_an_entry_descending_from_the_exit_altitude_exits_when_it_climbs_back below)
+    st.lists(
+        st.floats(-15.0, 2.0).filter(lambda g: not -0.1 < g < 0.0),
+        min_size=_BATCH,
+        max_size=_BATCH,
+    ),
     st.lists(st.floats(-1.0, 1.0), min_size=_BATCH, max_size=_BATCH),
     st.lists(st.floats(30.0, 1000.0), min_size=_BATCH, max_size=_BATCH),
 )
