@@ -6,7 +6,8 @@ skip-out through the entry altitude, in the same dimensionless equations (r, v, 
 at rtol = atol*100 = 1e-8 and 1e-10:
 
 * jaxentry ``solve_exact`` on the fast kernel and on the diffrax path, ``jax.lax.map``
-  over chunks of a vmapped solve (compile time reported apart);
+  over chunks of a vmapped solve (compile time reported apart), with the default Tsit5
+  pair, and on the fast kernel with the 8th-order Dopri8 pair (``jaxentry_fast_dopri8``);
 * scipy ``solve_ivp`` DOP853, one trajectory at a time (timed on a subset);
 * heyoka (Taylor method, LLVM): ``taylor_adaptive`` in a Python loop, and
   ``taylor_adaptive_batch`` (batch 4) with terminal events; optional (the ``bench``
@@ -27,6 +28,7 @@ import argparse
 import os
 import time
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -145,8 +147,10 @@ def heyoka_solvers(c, rtol):
     return scalar, batch, hy.__version__
 
 
-def jax_sweep(planet, vehicle, entry, h_low, angles, rtol, atol, kernel, batch_size):
+def jax_sweep(planet, vehicle, entry, h_low, angles, rtol, atol, kernel, batch_size, solver=None):
     opts = je.SolverOptions(rtol=rtol, atol=atol, kernel=kernel)
+    if solver is not None:
+        opts = opts.replace(solver=solver)
 
     def one(gamma):
         s = je.EntryState(entry.altitude, entry.speed, gamma)
@@ -156,8 +160,16 @@ def jax_sweep(planet, vehicle, entry, h_low, angles, rtol, atol, kernel, batch_s
     t0 = time.perf_counter()
     compiled = f.lower(angles).compile()
     compile_s = time.perf_counter() - t0
-    tr, run_s = timed(compiled, angles, repeat=2)
-    return tr, compile_s, run_s
+    tr, run_s = timed(compiled, angles, repeat=1)
+    return _Run(tr, lambda: compiled(angles)), compile_s, run_s
+
+
+class _Run:
+    """A sweep's result, with the call that reruns it (for the timing rounds)."""
+
+    def __init__(self, result, compiled):
+        self.final_speed = result.final_speed
+        self.compiled = compiled
 
 
 def steps_taken(planet, vehicle, entry, h_low, angles, rtol, atol):
@@ -210,6 +222,7 @@ def main() -> None:
     ap.add_argument("--subset", type=int, default=200)
     ap.add_argument("--batch-size", type=int, default=256)
     ap.add_argument("--rtols", default="1e-8,1e-10")
+    ap.add_argument("--rounds", type=int, default=3, help="timing rounds, each method per round")
     ap.add_argument("--name", default="peers", help="results file name (e.g. for XLA_FLAGS runs)")
     args = ap.parse_args()
     planet, vehicle, entry, h_low, c = _problem()
@@ -218,7 +231,7 @@ def main() -> None:
     sub = np.asarray(angles)[idx]
     ref = scipy_solve(c, sub, 1e-12, 1e-14)
     vc = float(planet.circular_speed)
-    payload = {"benchmark": "peers", "n": args.n, "subset": args.subset}
+    payload = {"benchmark": "peers", "n": args.n, "subset": args.subset, "rounds": args.rounds}
     payload["xla_flags"] = os.environ.get("XLA_FLAGS", "")
     rows = []
     for rtol in (float(x) for x in args.rtols.split(",")):
@@ -228,18 +241,25 @@ def main() -> None:
         def agree(v):
             return float(np.max(np.abs(np.asarray(v) / ref[: len(v)] - 1)))
 
-        for kernel in ("fast", "diffrax"):
-            tr, comp, run = jax_sweep(
-                planet, vehicle, entry, h_low, angles, rtol, atol, kernel, args.batch_size
+        # every method is timed in the same rounds, one after another, and keeps its best
+        # round: the machine's speed drifts over a run (measured: heyoka's time doubled
+        # between two runs minutes apart), and interleaving puts the drift on every method
+        timers = {}  # name -> (run, trajectories per run)
+        for name, kernel, solver in (
+            ("jaxentry_fast", "fast", None),
+            ("jaxentry_diffrax", "diffrax", None),
+            ("jaxentry_fast_dopri8", "fast", diffrax.Dopri8()),
+        ):
+            tr, comp, _ = jax_sweep(
+                planet, vehicle, entry, h_low, angles, rtol, atol, kernel, args.batch_size, solver
             )
             v = np.asarray(tr.final_speed)[idx] / vc
-            res[f"jaxentry_{kernel}"] = dict(
-                us=run / args.n * 1e6, compile_s=comp, max_rel_diff=agree(v)
-            )
-        t0 = time.perf_counter()
-        v = scipy_solve(c, sub, rtol, atol)
-        res["scipy_dop853"] = dict(
-            us=(time.perf_counter() - t0) / len(sub) * 1e6, max_rel_diff=agree(v)
+            res[name] = dict(compile_s=comp, max_rel_diff=agree(v))
+            timers[name] = (tr.compiled, args.n)
+        res["scipy_dop853"] = dict(max_rel_diff=agree(scipy_solve(c, sub, rtol, atol)))
+        timers["scipy_dop853"] = (
+            lambda rt=rtol, at=atol: scipy_solve(c, sub, rt, at),
+            len(sub),
         )
         hy = heyoka_solvers(c, rtol)
         if hy is not None:
@@ -248,10 +268,17 @@ def main() -> None:
             many = np.tile(sub, max(1, 2000 // len(sub)))
             for name, fn in (("heyoka_scalar", scalar), ("heyoka_batch4", batch)):
                 fn(sub[:8])  # warm
-                t0 = time.perf_counter()
                 v = fn(many)
-                dt = time.perf_counter() - t0
-                res[name] = dict(us=dt / len(v) * 1e6, max_rel_diff=agree(v[: len(sub)]))
+                res[name] = dict(max_rel_diff=agree(v[: len(sub)]))
+                timers[name] = (lambda fn=fn, many=many: fn(many), len(v))
+        best = {k: float("inf") for k in timers}
+        for _ in range(args.rounds):
+            for name, (run, count) in timers.items():
+                t0 = time.perf_counter()
+                jax.block_until_ready(run())
+                best[name] = min(best[name], (time.perf_counter() - t0) / count)
+        for name, sec in best.items():
+            res[name]["us"] = sec * 1e6
         steps = steps_taken(planet, vehicle, entry, h_low, angles, rtol, atol)
         floor_s = rhs_floor(planet, vehicle, entry, angles, int(round(7 * steps)), args.batch_size)
         res["rhs_floor"] = dict(us=floor_s / args.n * 1e6, steps_per_trajectory=steps)
@@ -259,11 +286,14 @@ def main() -> None:
         best_peer = min(
             res[k]["us"] for k in res if k.startswith("heyoka") or k.startswith("scipy")
         )
+        best_jax = min(res["jaxentry_fast"]["us"], res["jaxentry_fast_dopri8"]["us"])
         res["ratios"] = {
             "scipy_over_fast": res["scipy_dop853"]["us"] / fast,
             "best_peer_over_fast": best_peer / fast,
+            "best_peer_over_best_fast": best_peer / best_jax,
             "fast_over_rhs_floor": fast / res["rhs_floor"]["us"],
             "diffrax_over_fast": res["jaxentry_diffrax"]["us"] / fast,
+            "tsit5_over_dopri8": fast / res["jaxentry_fast_dopri8"]["us"],
         }
         payload[f"rtol_{rtol:g}"] = res
         for k, r in res.items():
@@ -275,8 +305,8 @@ def main() -> None:
     md = [
         "# Peers: paper case 1, N entry angles to Table 1's lowest altitude",
         "",
-        f"`python benchmarks/peers.py --n {args.n}` (2 CPU cores; wall time;"
-        f" XLA_FLAGS={payload['xla_flags'] or '(none)'}).",
+        f"`python benchmarks/peers.py --n {args.n}` (2 CPU cores; wall time, the best of"
+        f" {args.rounds} interleaved rounds; XLA_FLAGS={payload['xla_flags'] or '(none)'}).",
         "",
         "| rtol | method | us / trajectory | max rel. diff. vs scipy 1e-12 |",
         "|---|---|---|---|",

@@ -118,13 +118,7 @@ _BATCH = 8
 _entries = st.tuples(
     st.lists(st.floats(60e3, 200e3), min_size=_BATCH, max_size=_BATCH),
     st.lists(st.floats(2e3, 12e3), min_size=_BATCH, max_size=_BATCH),
-    # (leaving out a descent shallower than 0.1 deg from the exit altitude: the strict xfail
-    # test_an_entry_descending_from_the_exit_altitude_exits_when_it_climbs_back below)
-    st.lists(
-        st.floats(-15.0, 2.0).filter(lambda g: not -0.1 < g < 0.0),
-        min_size=_BATCH,
-        max_size=_BATCH,
-    ),
+    st.lists(st.floats(-15.0, 2.0), min_size=_BATCH, max_size=_BATCH),
     st.lists(st.floats(-1.0, 1.0), min_size=_BATCH, max_size=_BATCH),
     st.lists(st.floats(30.0, 1000.0), min_size=_BATCH, max_size=_BATCH),
 )
@@ -402,20 +396,51 @@ def test_an_entry_climbing_at_the_exit_altitude_skips_out_at_once(options):
     assert np.all(np.asarray(m.time_of_flight)[3:] > 100.0)
 
 
+def _kepler_return_time(planet, h, v, gamma):
+    """Seconds from radius r0 (descending) through periapsis back to r0 on the Kepler orbit."""
+    mu, r0 = float(planet.mu), float(planet.radius) + h
+    energy = v**2 / 2 - mu / r0
+    a = -mu / (2 * energy)
+    p = (r0 * v * np.cos(gamma)) ** 2 / mu
+    e = np.sqrt(1 - p / a)
+    nu = -np.arccos(np.clip((p / r0 - 1) / e, -1, 1))
+    ecc = 2 * np.arctan(np.sqrt((1 - e) / (1 + e)) * np.tan(nu / 2))
+    return 2 * abs(ecc - e * np.sin(ecc)) / np.sqrt(mu / a**3)
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="known: an entry exactly at the exit altitude, descending by a hair, dips and "
-    "climbs out 8 s later (the fast kernel); the diffrax path reports the exit at t = 0",
-)
 def test_an_entry_descending_from_the_exit_altitude_exits_when_it_climbs_back():
-    # found by the hypothesis test above when its examples changed (160.102 km, 8,267 m/s,
-    # -0.03125 deg, ballistic, beta 30 kg/m^2): both kernels say SKIPPED_OUT, but at
-    # 8.05 s (fast) and 0 s (diffrax)
-    h, v, g = jnp.array([160102.0]), jnp.array([8267.0]), jnp.deg2rad(jnp.array([-0.03125]))
-    fast, ref = _both(h, v, g, jnp.array([0.0]), jnp.array([30.0]))
+    # found by the hypothesis test above (160.102 km, 8,267 m/s, -0.03125 deg, ballistic,
+    # beta 30 kg/m^2; the exit altitude defaults to the entry's): the flight dips and
+    # climbs back through its entry altitude 8 s later. The diffrax path used to report
+    # the exit at t = 0: its first step spanned the dip and the climb, and the root find
+    # returned the start, where the exit condition is zero. At 160 km drag barely acts:
+    # the exit time is the Kepler orbit's return to the entry radius.
+    h, v, g = 160102.0, 8267.0, np.deg2rad(-0.03125)
+    kepler = _kepler_return_time(EARTH, h, v, g)
+    assert 7.0 < kepler < 9.0
+    arr = (jnp.array([h]), jnp.array([v]), jnp.array([g]))
+    fast, ref = _both(*arr, jnp.array([0.0]), jnp.array([30.0]))
     assert int(fast.status[0]) == int(ref.status[0]) == je.Status.SKIPPED_OUT
-    assert float(fast.time_of_flight[0]) > 1.0
+    assert int(fast.n_skips[0]) == int(ref.n_skips[0]) == 1
+    np.testing.assert_allclose(float(fast.time_of_flight[0]), kepler, rtol=1e-4)
     np.testing.assert_allclose(
-        float(ref.time_of_flight[0]), float(fast.time_of_flight[0]), rtol=1e-6
+        float(ref.time_of_flight[0]), float(fast.time_of_flight[0]), rtol=1e-8
     )
+    # solve_exact on both kernels, with a first step (dt0, ~16 s) long enough to span the
+    # dip and the climb: the exit is still the climb back, on both
+    vehicle, entry = _vehicle(0.0, 30.0), je.EntryState(h, v, g)
+    times = []
+    for opts in (FAST_M, DIFFRAX_M):
+        tr = je.solve_exact(
+            EARTH, vehicle, entry, altitudes=jnp.array([100e3]), options=opts.replace(dt0=0.02)
+        )
+        assert int(tr.status) == je.Status.SKIPPED_OUT
+        assert not bool(tr.reached[0])
+        times.append(float(tr.final_time))
+    np.testing.assert_allclose(times, float(fast.time_of_flight[0]), rtol=1e-8)
+    # an entry just above the exit altitude (1e-13 of the radius, 0.6 mm) is at it
+    up = EARTH.radius * 1e-13
+    m = je.metrics(EARTH, vehicle, je.EntryState(h, v, g), exit_altitude=h - up, options=FAST_M)
+    assert int(m.status) == je.Status.SKIPPED_OUT
+    np.testing.assert_allclose(float(m.time_of_flight), float(fast.time_of_flight[0]), rtol=1e-8)

@@ -11,7 +11,9 @@ The conditions every solver shares are here; each reads its thresholds from the
 solve's ``args`` (``args.r_floor``, ``args.r_exit``, ``args.v_min``, dimensionless):
 
 * ``floor``: altitude above the floor; ends ``HIT_FLOOR``;
-* ``exit``: altitude below the exit altitude, crossed upwards; ends ``SKIPPED_OUT``;
+* ``exit``: altitude below the exit altitude, crossed upwards; ends ``SKIPPED_OUT``. An
+  entry at the exit altitude and descending starts below it: its exit is the climb back
+  (:func:`exit_condition`), not the entry itself;
 * ``min_speed``: speed above the minimum; ends ``MIN_SPEED``;
 * ``vertical``: the state model's margin to vertical flight (``args.model``; the planar
   model has none, a constant 1); ends ``VERTICAL`` where the 3-DOF heading would become
@@ -30,7 +32,20 @@ from jaxtyping import Array, Bool
 
 from ..core._status import RUNNING, Status
 
-__all__ = ["EventSpec", "EventTable", "FLOOR", "EXIT", "MIN_SPEED", "VERTICAL"]
+__all__ = [
+    "EventSpec",
+    "EventTable",
+    "FLOOR",
+    "EXIT",
+    "MIN_SPEED",
+    "VERTICAL",
+    "exit_level",
+    "departs_exit_downwards",
+    "exit_condition",
+]
+
+#: An entry this close to the exit altitude (dimensionless radius: 6 mm at Earth) is at it.
+EXIT_START_TOL = 1e-12
 
 
 class EventSpec(NamedTuple):
@@ -57,8 +72,37 @@ def _cond_floor(t, y, args, **kwargs):
     return y[0] - args.r_floor
 
 
+def exit_level(problem, r_exit) -> Array:
+    """The exit radius; an entry within :data:`EXIT_START_TOL` of it sets it exactly."""
+    r0 = problem.r_entry
+    return jnp.where(jnp.abs(r0 - r_exit) <= EXIT_START_TOL, r0, r_exit)
+
+
+def departs_exit_downwards(problem, r_exit) -> Bool[Array, ""]:
+    """Whether the flight starts exactly at the exit radius, descending (below it, then)."""
+    return (problem.r_entry == r_exit) & (problem.entry.flight_path_angle < 0)
+
+
+def exit_condition(value, dr_dt, elapsed, from_level) -> Array:
+    """The exit condition ``r - r_exit`` (``value``), ``elapsed`` after a start at which,
+    when ``from_level``, the flight was exactly at the exit radius and descending.
+
+    There the condition is zero at the start and would make a root finder return it
+    (an exit at t = 0) whenever one step spans the dip and the climb back. Divided by the
+    time elapsed it keeps its sign and its other roots, and its value at the start is its
+    limit, ``dr/dt < 0``: the only root left is the climb back.
+    """
+    later = elapsed > 0
+    scaled = jnp.where(later, value / jnp.where(later, elapsed, 1.0), dr_dt)
+    return jnp.where(from_level, scaled, value)
+
+
 def _cond_exit(t, y, args, **kwargs):
-    return y[0] - args.r_exit
+    t0 = kwargs.get("t0", 0.0)
+    p = args.problem
+    from_level = (t0 == 0) & departs_exit_downwards(p, args.r_exit)
+    dr_dt = y[1] * jnp.sin(y[2])
+    return exit_condition(y[0] - args.r_exit, dr_dt, t - t0, from_level)
 
 
 def _cond_speed(t, y, args, **kwargs):

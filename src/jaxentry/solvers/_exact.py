@@ -25,7 +25,7 @@ from ..models._programs import AbstractSchedule
 from ..models._state import EntryState
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
-from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable
+from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable, exit_level
 from ._hints import forward_mode_hint
 from ._limits import Limits, ResolvedLimits, resolve_limits
 from ._options import DEFAULT_ADJOINT, SolverOptions, resolve_options
@@ -227,7 +227,7 @@ def _solve(
         problem,
         jnp.asarray(-jnp.inf),
         nd.r_of_altitude(limits.floor_altitude),
-        nd.r_of_altitude(limits.exit_altitude),
+        exit_level(nd, nd.r_of_altitude(limits.exit_altitude)),
         nd.v_of_speed(limits.min_speed),
         model,
     )

@@ -18,8 +18,18 @@ from jaxtyping import Array
 from ..core._status import RUNNING, Status
 from ..equations._dynamics import time_vector_field
 from ..equations._problem import EntryProblem
+from ._events import departs_exit_downwards
 from ._fast_flight import terminal_events
-from ._kernel import Step, crossing, empty_anchor, event_crossing, integrate, interpolate, loop_kind
+from ._kernel import (
+    Step,
+    crossing,
+    empty_anchor,
+    event_crossing,
+    integrate,
+    interpolate,
+    loop_kind,
+    tableau_for,
+)
 from ._kernel import rebuild as _rebuild
 from ._options import SolverOptions, working_eps
 
@@ -86,6 +96,7 @@ def fast_outputs(
         return (reached, anchors), event
 
     kind, checkpoints = loop_kind(opts.adjoint, n + 1)
+    tab = tableau_for(opts.solver)
     status0 = jnp.where(reached0[-1] & (status0 == RUNNING), Status.REACHED, status0)
     t_end, y_end, status, last_anchor, (reached, anchors), _ = integrate(
         vf,
@@ -103,9 +114,10 @@ def fast_outputs(
         max_steps=opts.max_steps * (n + 1),
         kind=kind,
         checkpoints=checkpoints,
+        tableau=tab,
     )
     # outputs, each on its own step's dense output
-    steps = jax.vmap(lambda a: _rebuild(vf, a))(anchors)
+    steps = jax.vmap(lambda a: _rebuild(vf, a, tab))(anchors)
 
     def locate(step: Step, target):
         if by_time:
@@ -127,9 +139,10 @@ def fast_outputs(
     y_out = jnp.where(reached0[:, None], y0, y_out)
 
     # the end: the terminal event (or the last target) inside the last step
-    last = _rebuild(vf, last_anchor)
+    last = _rebuild(vf, last_anchor, tab)
     terminal = jnp.isin(status, jnp.asarray(_TERMINAL + (Status.REACHED,)))
-    events = terminal_events(last, r_floor, r_exit, v_min) + (
+    down = departs_exit_downwards(problem, r_exit)
+    events = terminal_events(last, r_floor, r_exit, v_min, down) + (
         (
             Status.VERTICAL,
             (margin(last.y0) > 0) & (margin(last.y1) <= 0),

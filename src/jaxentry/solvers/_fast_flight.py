@@ -31,6 +31,7 @@ from jaxtyping import Array, ArrayLike, Bool
 from ..core._status import NORMAL_END, RUNNING, Status
 from ..equations._dynamics import time_vector_field
 from ..equations._problem import EntryProblem
+from ._events import departs_exit_downwards, exit_condition, exit_level
 from ._flight import _Acc, _aero_rates, _assemble
 from ._kernel import (
     Anchor,
@@ -42,6 +43,7 @@ from ._kernel import (
     interpolate,
     loop_kind,
     rebuild,
+    tableau_for,
 )
 from ._limits import ResolvedLimits
 from ._metrics_result import Metrics
@@ -124,7 +126,7 @@ def fly_fast(
     t_max = jnp.where(ok, problem.t_of_time(limits.max_time), 0.0)
     r_interface = problem.r_of_altitude(limits.interface_altitude)
     r_floor = problem.r_of_altitude(limits.floor_altitude)
-    r_exit = problem.r_of_altitude(limits.exit_altitude)
+    r_exit = exit_level(problem, problem.r_of_altitude(limits.exit_altitude))
     v_min = problem.v_of_speed(limits.min_speed)
     at_apex = jnp.asarray(stop_at_apex) | opts.stop_at_apex
 
@@ -186,6 +188,7 @@ def fly_fast(
     leaves = ok & (y0[0] >= r_exit) & (y0[2] > 0)
     status0 = jnp.where(leaves, Status.SKIPPED_OUT, status0)
     kind, checkpoints = loop_kind(opts.adjoint, opts.max_events + 1)
+    tab = tableau_for(opts.solver)
     t_end, y_end, status, last_anchor, w, _ = integrate(
         vf,
         0.0,
@@ -202,10 +205,13 @@ def fly_fast(
         max_steps=opts.max_steps * (opts.max_events + 1),
         kind=kind,
         checkpoints=checkpoints,
+        tableau=tab,
     )
     # -- the end: the terminal crossing inside the last step --------------------------------
-    last = rebuild(vf, last_anchor)
-    theta_end, status = _end_crossing(last, status, w.stop, r_floor, r_exit, v_min)
+    last = rebuild(vf, last_anchor, tab)
+    theta_end, status = _end_crossing(
+        last, status, w.stop, r_floor, r_exit, v_min, departs_exit_downwards(problem, r_exit)
+    )
     ended = jnp.isin(status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)))
     ended |= w.stop
     y_cut = interpolate(last, theta_end)
@@ -231,13 +237,13 @@ def fly_fast(
             rates, slopes = _rates_and_slopes(t, y, vf(t, y), problem)
             return 1e-3 * slopes[i] / (rates[i] * y[1])
 
-        return _extremum(vf, best, g, cut(best), lambda t, y: _aero_rates(t, y, problem)[i])
+        return _extremum(vf, tab, best, g, cut(best), lambda t, y: _aero_rates(t, y, problem)[i])
 
     def gamma_root(best: _Best):
         def g(theta, step):
             return interpolate(step, theta)[2]
 
-        return _extremum(vf, best, g, cut(best), lambda t, y: y[0])
+        return _extremum(vf, tab, best, g, cut(best), lambda t, y: y[0])
 
     rates0 = _aero_rates(jnp.zeros(()), y0, problem)
     rates_end = _aero_rates(t_end, y_end, problem)
@@ -275,10 +281,10 @@ def fly_fast(
     return _assemble(problem, ok, t_end, y_end, status, acc, jnp.asarray(True), r_interface, w.stop)
 
 
-def _extremum(vf, best: _Best, g, hi, value_fn):
+def _extremum(vf, tab, best: _Best, g, hi, value_fn):
     """(found, value, t, y) of the extremum on ``best``'s step, root-found on ``g``."""
     found = best.score > -jnp.inf
-    step = rebuild(vf, best.anchor)
+    step = rebuild(vf, best.anchor, tab)
     theta = crossing(g, step, jnp.zeros_like(hi), hi)
     # a root at the cut means the extremum lies after the flight's end
     found &= (theta < hi) | (hi >= 1.0)
@@ -287,29 +293,33 @@ def _extremum(vf, best: _Best, g, hi, value_fn):
     return found, jnp.where(found, value_fn(t, y), -jnp.inf), t, y
 
 
-def terminal_events(last: Step, r_floor, r_exit, v_min):
+def terminal_events(last: Step, r_floor, r_exit, v_min, departs_downwards=False):
     """The shared terminal events of a last step, for :func:`._kernel.event_crossing`:
     (status, fired at the step's end, condition) for the floor, the exit (upwards) and
-    the minimum speed, in that priority."""
+    the minimum speed, in that priority. ``departs_downwards``: the flight started exactly
+    at the exit radius, descending (:func:`._events.departs_exit_downwards`); in its first
+    step the exit is the climb back, not the start (:func:`._events.exit_condition`)."""
     y1 = last.y1
+    from_level = jnp.asarray(departs_downwards) & (last.t0 == 0)
+
+    def exit_g(th, s):
+        # dr/dtheta at theta = 0 is the first stage's increment
+        return exit_condition(interpolate(s, th)[0] - r_exit, s.k[0, 0], th, from_level)
+
     return (
         (Status.HIT_FLOOR, y1[0] <= r_floor, lambda th, s: interpolate(s, th)[0] - r_floor),
-        (
-            Status.SKIPPED_OUT,
-            (last.y0[0] <= r_exit) & (y1[0] > r_exit),
-            lambda th, s: interpolate(s, th)[0] - r_exit,
-        ),
+        (Status.SKIPPED_OUT, (last.y0[0] <= r_exit) & (y1[0] > r_exit), exit_g),
         (Status.MIN_SPEED, y1[1] <= v_min, lambda th, s: interpolate(s, th)[1] - v_min),
     )
 
 
-def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min):
+def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min, departs_downwards):
     """theta of the terminal crossing in the last step (first listed wins), and its status."""
     running_end = jnp.isin(
         status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED))
     )
     running_end |= stopped
-    events = terminal_events(last, r_floor, r_exit, v_min) + (
+    events = terminal_events(last, r_floor, r_exit, v_min, departs_downwards) + (
         (Status.TIME_LIMIT, stopped, lambda th, s: interpolate(s, th)[2]),
     )
     events = tuple((st, running_end & f, g) for st, f, g in events)

@@ -29,7 +29,7 @@ from ..core._status import NORMAL_END, RUNNING, Outcome, Status
 from ..core._validity import finite_leaves, holds
 from ..equations._formulas import aero_acceleration, heating_integrand, keplerian_apsides
 from ..equations._problem import EntryProblem
-from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable
+from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable, exit_level
 from ._limits import ResolvedLimits
 from ._metrics_result import Metrics, Metrics3D
 from ._options import SolverOptions
@@ -198,7 +198,7 @@ def fly_diffrax(
     args = _Args(
         problem,
         problem.r_of_altitude(limits.floor_altitude),
-        problem.r_of_altitude(limits.exit_altitude),
+        exit_level(problem, problem.r_of_altitude(limits.exit_altitude)),
         problem.v_of_speed(limits.min_speed),
         jnp.full((len(_ARMED),), -jnp.inf),
         model,

@@ -1,9 +1,11 @@
-"""The fast kernel: one adaptive Tsit5 5(4) integration per trajectory, in one while loop.
+"""The fast kernel: one adaptive Runge-Kutta integration per trajectory, in one while loop.
 
 Where the diffrax path (:mod:`._segments`) restarts a ``diffeqsolve`` at every event, this
-kernel takes every step of a flight in a single loop: Tsitouras' 5(4) pair (the tableau,
-error estimate and 5th-order dense output of ``diffrax.Tsit5``), diffrax's integral
-step-size controller (safety 0.9, factors 0.2-10, error order 6, RMS norm, its initial
+kernel takes every step of a flight in a single loop: an embedded pair given as a
+:class:`Tableau` (:data:`TSIT5`, Tsitouras' 5(4) pair, the tableau, error estimate and
+5th-order dense output of ``diffrax.Tsit5``; or :data:`DOPRI8`, Prince and Dormand's 8(7)
+pair with diffrax's ``Dopri8`` tableau and dense output, for tight tolerances), diffrax's integral
+step-size controller (safety 0.9, factors 0.2-10, error order p + 1, RMS norm, its initial
 step and its fail-fast ``dtmin``), and a ``hook`` the caller gives, called on every
 accepted step to watch its events. Nothing is root-found inside the loop: a hook keeps the
 :class:`Anchor` (start time, size, start state: seven numbers) of each step it will need,
@@ -22,9 +24,11 @@ Newton step on a root found without gradients).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
+import diffrax
 import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
@@ -33,9 +37,20 @@ from jaxtyping import Array, Float
 
 from ..core._status import RUNNING, Status
 
-__all__ = ["Anchor", "Step", "integrate", "interpolate", "rebuild", "crossing", "loop_kind"]
+__all__ = [
+    "Anchor",
+    "Step",
+    "Tableau",
+    "TSIT5",
+    "DOPRI8",
+    "integrate",
+    "interpolate",
+    "rebuild",
+    "crossing",
+    "loop_kind",
+]
 
-SAFETY, FACTOR_MIN, FACTOR_MAX, ERROR_ORDER = 0.9, 0.2, 10.0, 6.0
+SAFETY, FACTOR_MIN, FACTOR_MAX = 0.9, 0.2, 10.0
 
 # Tsit5 (Tsitouras 2011), as in diffrax.Tsit5: stages 2..7 (the 7th is y1, FSAL).
 _C = np.array([0.161, 0.327, 0.9, 0.9800255409045096857298102862870245954942137979563, 1.0, 1.0])
@@ -85,6 +100,34 @@ _B_HAT = np.array(
 _E = np.concatenate([_B, [0.0]]) - _B_HAT  # b - b_hat, the embedded error weights
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class Tableau:
+    """An explicit embedded Runge-Kutta pair whose last stage is first-same-as-last.
+
+    With s stages: ``c`` and ``a`` are the nodes and rows of stages 2 to s - 1 (stage s is
+    the step's end, ``y1``), ``b`` the s - 1 weights of ``y1``, ``e`` the s weights of the
+    error estimate, ``order`` the order of ``y1`` (the controller's error order is
+    ``order + 1``, as in diffrax) and ``weights(theta)`` the s dense-output weights of the
+    stage increments ``h f``.
+    """
+
+    name: str
+    c: np.ndarray
+    a: tuple
+    b: np.ndarray
+    e: np.ndarray
+    order: int
+    weights: Callable[[Any], Array]
+
+    @property
+    def stages(self) -> int:
+        return len(self.b) + 1
+
+    @property
+    def error_order(self) -> float:
+        return float(self.order + 1)
+
+
 class Anchor(NamedTuple):
     """Where a step starts and how long it is: all :func:`rebuild` needs."""
 
@@ -101,7 +144,8 @@ def empty_anchor(y0: Array) -> Anchor:
 class Step(NamedTuple):
     """One accepted step: enough for its dense output (:func:`interpolate`).
 
-    ``k`` holds the seven stage increments ``h f(stage)``, the last at the step's end.
+    ``k`` holds the stage increments ``h f(stage)`` (seven for Tsit5, fourteen for Dopri8:
+    the number names the tableau), the last at the step's end.
     """
 
     t0: Float[Array, ""]
@@ -111,17 +155,17 @@ class Step(NamedTuple):
 
     @property
     def y1(self) -> Float[Array, " n"]:
-        return self.y0 + jnp.asarray(_B) @ self.k[:6]
+        return _combine(self.y0, tableau_of(self.k).b, list(self.k[:-1]))
 
     @property
     def anchor(self) -> Anchor:
         return Anchor(self.t0, self.h, self.y0)
 
 
-def rebuild(vf: Callable, anchor: Anchor) -> Step:
+def rebuild(vf: Callable, anchor: Anchor, tableau: Tableau | None = None) -> Step:
     """The step that starts at ``anchor``: its stages, recomputed (the same arithmetic)."""
     t0, h, y0 = anchor
-    _, _, _, ks = rk_step(vf, t0, y0, vf(t0, y0), h)
+    _, _, _, ks = rk_step(vf, t0, y0, vf(t0, y0), h, TSIT5 if tableau is None else tableau)
     return Step(t0, h, y0, ks)
 
 
@@ -143,21 +187,72 @@ def _stage_weights(theta) -> Array:
     return jnp.stack([b1, b2, b3, b4, b5, b6, b7])
 
 
+#: Tsitouras' 5(4) pair (diffrax's ``Tsit5``): 7 stages, 5th-order dense output.
+TSIT5 = Tableau("Tsit5", _C[:5], _A, _B, _E, 5, _stage_weights)
+
+
+def _dopri8() -> Tableau:
+    tab = diffrax.Dopri8.tableau
+    coeffs = np.asarray(diffrax.Dopri8.interpolation_cls.eval_coeffs)
+
+    def weights(theta):
+        return theta * jax.vmap(jnp.polyval, in_axes=(0, None))(jnp.asarray(coeffs), theta)
+
+    rows = tuple(tuple(float(x) for x in row) for row in tab.a_lower[:-1])
+    return Tableau(
+        "Dopri8",
+        np.asarray(tab.c[:-1]),
+        rows,
+        np.asarray(tab.b_sol[:-1]),
+        np.asarray(tab.b_error),
+        8,
+        weights,
+    )
+
+
+#: Prince and Dormand's 8(7) pair with diffrax's ``Dopri8`` tableau and dense output:
+#: 14 stages, fewer steps at tight tolerances.
+DOPRI8 = _dopri8()
+_BY_STAGES = {t.stages: t for t in (TSIT5, DOPRI8)}
+
+
+def tableau_for(solver) -> Tableau:
+    """The kernel's tableau of a diffrax solver (``Tsit5`` or ``Dopri8``)."""
+    by_name = {"Tsit5": TSIT5, "Dopri8": DOPRI8}
+    name = type(solver).__name__
+    if name not in by_name:
+        raise ValueError(f"the fast kernel runs Tsit5 or Dopri8; got solver={name}")
+    return by_name[name]
+
+
+def tableau_of(k: Array) -> Tableau:
+    """The tableau whose stage increments ``k`` (``(..., stages, n)``) are."""
+    return _BY_STAGES[k.shape[-2]]
+
+
 def interpolate(step: Step, theta) -> Float[Array, " n"]:
     """The state at ``t0 + theta h`` (theta in [0, 1]) on the step's dense output."""
-    return step.y0 + _stage_weights(theta) @ step.k
+    return step.y0 + tableau_of(step.k).weights(theta) @ step.k
 
 
-def rk_step(vf: Callable, t, y, f0, h):
-    """One Tsit5 step from (t, y) with f0 = vf(t, y): (y1, f1, error estimate, stages)."""
+def _combine(y, weights, ks):
+    """``y + sum_i w_i k_i`` over the nonzero weights, in order (the same arithmetic
+    wherever a step is taken or rebuilt)."""
+    terms = [w * k for w, k in zip(weights, ks, strict=False) if w != 0]
+    return y + sum(terms) if terms else y
+
+
+def rk_step(vf: Callable, t, y, f0, h, tableau: Tableau = None):
+    """One step of ``tableau`` (default Tsit5) from (t, y) with f0 = vf(t, y): (y1, f1,
+    error estimate, stages)."""
+    tab = TSIT5 if tableau is None else tableau
     ks = [h * f0]
-    for c, row in zip(_C[:5], _A, strict=True):
-        yi = y + sum(a * k for a, k in zip(row, ks, strict=False))
-        ks.append(h * vf(t + c * h, yi))
-    y1 = y + sum(b * k for b, k in zip(_B, ks, strict=True))
+    for c, row in zip(tab.c, tab.a, strict=True):
+        ks.append(h * vf(t + c * h, _combine(y, row, ks)))
+    y1 = _combine(y, tab.b, ks)
     f1 = vf(t + h, y1)
     ks.append(h * f1)
-    err = sum(e * k for e, k in zip(_E, ks, strict=True))
+    err = sum(e * k for e, k in zip(tab.e, ks, strict=True) if e != 0)
     return y1, f1, err, jnp.stack(ks)
 
 
@@ -165,7 +260,7 @@ def _rms(x):
     return jnp.sqrt(jnp.mean(x**2))
 
 
-def initial_step(vf: Callable, t0, y0, f0, rtol: float, atol: float):
+def initial_step(vf: Callable, t0, y0, f0, rtol: float, atol: float, error_order: float = 6.0):
     """Hairer's initial step, as diffrax's ``PIDController`` selects it."""
     scale = atol + jnp.abs(y0) * rtol
     d0, d1 = _rms(y0 / scale), _rms(f0 / scale)
@@ -177,7 +272,7 @@ def initial_step(vf: Callable, t0, y0, f0, rtol: float, atol: float):
     h1 = jnp.where(
         max_d <= 1e-15,
         jnp.maximum(1e-6, h0 * 1e-3),
-        (0.01 / jnp.where(max_d <= 1e-15, 1.0, max_d)) ** (1 / ERROR_ORDER),
+        (0.01 / jnp.where(max_d <= 1e-15, 1.0, max_d)) ** (1 / error_order),
     )
     return jnp.minimum(100 * h0, h1)
 
@@ -210,6 +305,7 @@ def integrate(
     max_steps: int,
     kind: str,
     checkpoints: int | None,
+    tableau: Tableau | None = None,
 ):
     """Integrate ``y' = vf(t, y)`` from ``t0`` until ``hook`` ends it or ``t_end``.
 
@@ -223,11 +319,17 @@ def integrate(
 
     ``kind`` is equinox's while-loop kind: ``"lax"`` (forward mode) or
     ``"checkpointed"`` (reverse mode, ``checkpoints`` as in
-    ``diffrax.RecursiveCheckpointAdjoint``).
+    ``diffrax.RecursiveCheckpointAdjoint``). ``tableau``: the pair (default
+    :data:`TSIT5`).
     """
+    tab = TSIT5 if tableau is None else tableau
     t0 = jnp.asarray(t0, y0.dtype)
     f0 = vf(t0, y0)
-    h_init = initial_step(vf, t0, y0, f0, rtol, atol) if dt0 is None else jnp.asarray(dt0)
+    h_init = (
+        initial_step(vf, t0, y0, f0, rtol, atol, tab.error_order)
+        if dt0 is None
+        else jnp.asarray(dt0)
+    )
     if dtmax is not None:
         h_init = jnp.minimum(h_init, dtmax)
     h_init = jax.lax.stop_gradient(h_init)
@@ -247,14 +349,14 @@ def integrate(
 
     def body(c: _Carry) -> _Carry:
         h = jnp.minimum(c.h, t_end - c.t)
-        y1, f1, err, ks = rk_step(vf, c.t, c.y, c.f, h)
+        y1, f1, err, ks = rk_step(vf, c.t, c.y, c.f, h, tab)
         finite = jnp.all(jnp.isfinite(y1)) & jnp.all(jnp.isfinite(f1))
         y_scale = jnp.maximum(jnp.abs(c.y), jnp.abs(jnp.where(finite, y1, c.y)))
         ratio = jax.lax.stop_gradient(_rms(err / (atol + rtol * y_scale)))
         ok = finite & jnp.isfinite(ratio)
         accept = ok & (ratio < 1)
         inv = 1.0 / jnp.where(ok & (ratio > 0), ratio, 1.0)
-        raw = jnp.where(ratio > 0, SAFETY * inv ** (1 / ERROR_ORDER), FACTOR_MAX)
+        raw = jnp.where(ratio > 0, SAFETY * inv ** (1 / tab.error_order), FACTOR_MAX)
         factor = jnp.clip(
             raw,
             jnp.where(accept, 1.0, FACTOR_MIN),
@@ -312,8 +414,10 @@ def crossing(g: Callable, data: Any, lo, hi, iterations: int = 24):
     If ``g`` has the same sign at both ends, ``hi`` is returned. The root is found
     without gradients by the Illinois method (regula falsi that halves the value kept at
     an end twice in a row: superlinear, and the bracket shrinks every iteration; no
-    derivative, so nothing depends on the accuracy of one), a fixed number of iterations
-    so that a batch pays for no lane's slowest convergence. Then one Newton step carries
+    derivative, so nothing depends on the accuracy of one), until the bracket is a few
+    rounding errors wide (``4 eps`` in theta, typically 8 to 12 iterations) or after
+    ``iterations``; under ``vmap`` a batch iterates until its slowest lane has converged
+    (the converged lanes keep their bracket). Then one Newton step carries
     the derivative through the implicit function theorem: ``theta* - g(theta*) /
     g'(theta*)`` has the value theta* (``g`` is zero there) and the tangent
     ``-(dg/d data) / g'``.
@@ -323,8 +427,14 @@ def crossing(g: Callable, data: Any, lo, hi, iterations: int = 24):
     ga, gb = g(lo, frozen), g(hi, frozen)
     bracketed = jnp.sign(ga) * jnp.sign(gb) <= 0
 
-    def body(_, s):
-        a, b, fa, fb, side = s
+    width = 4 * jnp.finfo(jnp.result_type(lo)).eps
+
+    def unfinished(s):
+        i, a, b, *_ = s
+        return bracketed & (i < iterations) & (jnp.abs(b - a) > width)
+
+    def body(s):
+        i, a, b, fa, fb, side = s
         denom = fb - fa
         x = (a * fb - b * fa) / jnp.where(denom != 0, denom, 1.0)
         x = jnp.where((denom != 0) & jnp.isfinite(x), x, 0.5 * (a + b))
@@ -338,10 +448,11 @@ def crossing(g: Callable, data: Any, lo, hi, iterations: int = 24):
         b, fb = jnp.where(replace_a, b, x), jnp.where(replace_a, fb, fx)
         # a root hit exactly: the bracket collapses onto it
         a, b = jnp.where(fx == 0, x, a), jnp.where(fx == 0, x, b)
-        return a, b, fa, fb, jnp.where(replace_a, -1, 1)
+        return i + 1, a, b, fa, fb, jnp.where(replace_a, -1, 1)
 
-    start = (lo, hi, jnp.where(bracketed, ga, 1.0), jnp.where(bracketed, gb, -1.0), 0)
-    a, b, fa, fb, _ = jax.lax.fori_loop(0, iterations, body, start)
+    fa0, fb0 = jnp.where(bracketed, ga, 1.0), jnp.where(bracketed, gb, -1.0)
+    start = (jnp.asarray(0), lo, hi, fa0, fb0, jnp.asarray(0))
+    _, a, b, fa, fb, _ = jax.lax.while_loop(unfinished, body, start)
     root = jnp.where(jnp.abs(fa) <= jnp.abs(fb), a, b)
     root = jax.lax.stop_gradient(jnp.where(bracketed, root, hi))
     value, slope = jax.jvp(lambda th: g(th, data), (root,), (jnp.ones_like(root),))

@@ -23,6 +23,9 @@ from ._rootfind import SummedEvents, event_root_finder
 
 __all__ = ["SolverOptions", "resolve_options", "DEFAULT_ADJOINT", "OPTION_NAMES", "KERNELS"]
 
+#: The diffrax solvers whose tableaus the fast kernel runs.
+FAST_SOLVERS = (diffrax.Tsit5, diffrax.Dopri8)
+
 #: The integrators of ``SolverOptions.kernel``.
 KERNELS = ("auto", "fast", "diffrax")
 
@@ -75,9 +78,11 @@ class SolverOptions:
             integrator runs
             ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``; the planar model)
             and ``solve_exact`` (either model: its 3-DOF solve too). ``"fast"`` is
-            :mod:`jaxentry.solvers._kernel`: one Tsit5 integration per flight in one
+            :mod:`jaxentry.solvers._kernel`: one integration per flight in one
             loop, the events found after it on the dense output (no restart per event);
-            it needs the default solver (``Tsit5``), controller and root finder and a
+            it runs ``diffrax.Tsit5`` (the default) or ``diffrax.Dopri8`` (8th order:
+            fewer steps at tolerances of 1e-10 and below), with the default controller
+            and root finder and a
             ``RecursiveCheckpointAdjoint`` or ``ForwardMode`` adjoint. ``"diffrax"`` is
             the general path (any diffrax solver, controller, adjoint, root finder), a
             ``diffeqsolve`` per event segment. ``"auto"`` takes the fast kernel whenever
@@ -135,8 +140,10 @@ class SolverOptions:
     def fast_kernel_blockers(self) -> list[str]:
         """Why the fast kernel cannot run these options (empty: it can)."""
         out = []
-        if type(self.solver) is not diffrax.Tsit5:
-            out.append(f"solver={type(self.solver).__name__} (the fast kernel is Tsit5)")
+        if type(self.solver) not in FAST_SOLVERS:
+            out.append(
+                f"solver={type(self.solver).__name__} (the fast kernel runs Tsit5 or Dopri8)"
+            )
         if self.stepsize_controller is not None:
             out.append("a stepsize_controller is given (the fast kernel has its own)")
         if self.root_finder is not None:
