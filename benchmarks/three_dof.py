@@ -5,7 +5,8 @@ deg, random latitudes and headings; L/D 0.3 banked 45 deg right; output states a
 and 200 s) solved by:
 
 * jaxentry 3-DOF: ``jax.vmap`` of ``solve_exact`` with an ``EntryState3D``, on the
-  diffrax path (the default) and on the fast kernel (``SolverOptions(kernel="fast")``);
+  diffrax path (the default) and on the fast kernel (``SolverOptions(kernel="fast")``),
+  with Tsit5 and with the 8th-order Dopri8 pair (``solver=diffrax.Dopri8()``);
 * jaxentry planar: the same entries' planar states (the paper's model: no rotation, no
   bank), the same outputs, for the cost of the three lateral states (both kernels);
 * scipy: ``solve_ivp(DOP853)`` per trajectory in the inertial Cartesian frame
@@ -28,6 +29,7 @@ import sys
 import time
 from pathlib import Path
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -77,6 +79,12 @@ def jax_rates(batch, rtol: float) -> dict:
     planar_fast = jax.jit(
         jax.vmap(lambda e: je.solve_exact(PLANET, VEHICLE, e.planar, times=TIMES, options=fast))
     )
+    fast8 = fast.replace(solver=diffrax.Dopri8())
+    three_fast8 = jax.jit(
+        jax.vmap(
+            lambda e: je.solve_exact(PLANET, VEHICLE, e, bank=BANK, times=TIMES, options=fast8)
+        )
+    )
     n = int(batch.altitude.shape[0])
     out = {}
     for name, fn in (
@@ -84,6 +92,7 @@ def jax_rates(batch, rtol: float) -> dict:
         ("planar", planar),
         ("three_dof_fast_kernel", three_fast),
         ("planar_fast_kernel", planar_fast),
+        ("three_dof_fast_kernel_dopri8", three_fast8),
     ):
         t0 = time.perf_counter()
         res = jax.block_until_ready(fn(batch))
@@ -96,13 +105,14 @@ def jax_rates(batch, rtol: float) -> dict:
         }
         if name == "three_dof":
             out["_three_dof_states"] = res  # for the comparison with heyoka (not written)
-        if name == "three_dof_fast_kernel":
+        if name.startswith("three_dof_fast_kernel"):
             keys = ("altitude", "speed", "flight_path_angle", "longitude", "latitude", "heading")
             ref_states = out["_three_dof_states"]
             out[name]["max_relative_difference_from_diffrax_path"] = max(
                 _relative_gap(getattr(res, k), getattr(ref_states, k)) for k in keys
             )
-            out["_three_dof_fast_states"] = res
+            if name == "three_dof_fast_kernel":
+                out["_three_dof_fast_states"] = res
     out["three_dof_over_planar"] = (
         out["three_dof"]["us_per_trajectory"] / out["planar"]["us_per_trajectory"]
     )
@@ -158,6 +168,10 @@ def main() -> None:
         r["three_dof_fast_kernel_over_heyoka"] = (
             r["three_dof_fast_kernel"]["us_per_trajectory"] / r["heyoka"]["us_per_trajectory"]
         )
+        r["three_dof_fast_kernel_dopri8_over_heyoka"] = (
+            r["three_dof_fast_kernel_dopri8"]["us_per_trajectory"]
+            / r["heyoka"]["us_per_trajectory"]
+        )
         r["scipy_over_three_dof"] = (
             r["scipy_dop853"]["us_per_trajectory"] / r["three_dof"]["us_per_trajectory"]
         )
@@ -170,7 +184,8 @@ def main() -> None:
               f"3-DOF {r['three_dof_over_heyoka']:.1f}x it; max difference "
               f"{r['heyoka']['max_difference_from_three_dof']:.1e}); 3-DOF fast kernel "
               f"{r['three_dof_fast_kernel']['us_per_trajectory']:.1f} us/traj "
-              f"({r['three_dof_fast_kernel_over_heyoka']:.1f}x heyoka)")  # fmt: skip
+              f"({r['three_dof_fast_kernel_over_heyoka']:.1f}x heyoka), with Dopri8 "
+              f"{r['three_dof_fast_kernel_dopri8']['us_per_trajectory']:.1f}")  # fmt: skip
     print(write("three_dof", results))
 
 

@@ -5,53 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from reference_betts import betts_final_state
 
 import jaxentry as je
 from jaxentry.problems import shuttle_aero, shuttle_heat_rate, shuttle_max_crossrange
-
-
-def _betts_final_state(alpha, bank, knots):
-    """Betts' equations as printed (h, longitude, latitude, v, gamma, psi; ft, slug, s),
-    the controls interpolated in speed, flown to 80,000 ft: final (latitude, v, gamma)."""
-    re_, mu, rho0, hs = 20_902_900.0, 0.14076539e17, 0.002378, 23_800.0
-    m, area = 203_000.0 / 32.174, 2_690.0
-
-    def rhs(t, y):
-        h, _, lat, v, gam, psi = y
-        a = np.interp(v, knots, alpha)
-        b = np.interp(v, knots, bank)
-        deg = np.rad2deg(a)
-        cl = -0.20704 + 0.029244 * deg
-        cd = 0.07854 - 0.61592e-2 * deg + 0.621408e-3 * deg**2
-        r = re_ + h
-        g = mu / r**2
-        q = 0.5 * rho0 * np.exp(-h / hs) * v**2 * area
-        return [
-            v * np.sin(gam),
-            v * np.cos(gam) * np.sin(psi) / (r * np.cos(lat)),
-            v * np.cos(gam) * np.cos(psi) / r,
-            -q * cd / m - g * np.sin(gam),
-            q * cl * np.cos(b) / (m * v) + np.cos(gam) * (v / r - g / v),
-            q * cl * np.sin(b) / (m * v * np.cos(gam))
-            + v * np.cos(gam) * np.sin(psi) * np.tan(lat) / r,
-        ]
-
-    def floor(t, y):
-        return y[0] - 80_000.0
-
-    floor.terminal, floor.direction = True, -1
-    y0 = [260_000.0, 0.0, 0.0, 25_600.0, np.deg2rad(-1.0), np.deg2rad(90.0)]
-    sol = solve_ivp(rhs, (0, 4000), y0, method="DOP853", rtol=1e-12, atol=1e-9, events=floor)
-    yf = sol.y_events[0][0]
-    return yf[2], yf[3], yf[4], sol.t_events[0][0]
 
 
 def test_the_problem_flies_betts_model_and_checks_its_arguments():
     prob = shuttle_max_crossrange(8)
     m = je.metrics(prob.planet, prob.vehicle, prob.entry, bank=prob.bank, floor_altitude=8e4)
     knots = np.asarray(prob.bank.knots)
-    lat, v, gam, tf = _betts_final_state(
+    lat, v, gam, tf = betts_final_state(
         np.asarray(prob.vehicle.aero.angle.values), np.asarray(prob.bank.values), knots
     )
     assert int(m.status) == int(je.Status.HIT_FLOOR)
@@ -86,7 +50,7 @@ def test_betts_shuttle_maximum_crossrange_reaches_the_published_optimum():
     assert abs(np.rad2deg(float(m.final_flight_path_angle)) + 5.0) < 1e-4
     assert abs(float(m.time_of_flight) - prob.published_time) / prob.published_time < 1e-2
     # the optimum's controls flown through Betts' equations in scipy: the same end
-    lat, v, gam, _ = _betts_final_state(
+    lat, v, gam, _ = betts_final_state(
         np.asarray(opt.vehicle.aero.angle.values),
         np.asarray(opt.bank.values),
         np.asarray(opt.bank.knots),

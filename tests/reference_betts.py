@@ -1,0 +1,62 @@
+"""Betts' Space Shuttle re-entry model as printed, in plain numpy and scipy (tests and
+benchmarks only).
+
+Betts, *Practical Methods for Optimal Control Using Nonlinear Programming*, the maximum
+crossrange re-entry: states (h, longitude, latitude, v, gamma, psi) in ft, slug, s over a
+spherical, non-rotating Earth with an exponential atmosphere; the lift and drag
+coefficients quadratic in the angle of attack (in degrees). Written again here, from the
+book's equations rather than from jaxentry's 3-DOF model or ``jaxentry.problems``' aero,
+so that flying an optimum's controls through it checks that jaxentry poses Betts' problem.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+#: Earth radius [ft], mu [ft^3/s^2], sea-level density [slug/ft^3], scale height [ft]
+RADIUS, MU, RHO0, SCALE_HEIGHT = 20_902_900.0, 0.14076539e17, 0.002378, 23_800.0
+#: the vehicle's mass [slug] and reference area [ft^2]
+MASS, AREA = 203_000.0 / 32.174, 2_690.0
+#: the entry state (h, longitude, latitude, v, gamma, psi) and the terminal altitude [ft]
+ENTRY = (260_000.0, 0.0, 0.0, 25_600.0, np.deg2rad(-1.0), np.deg2rad(90.0))
+FINAL_ALTITUDE = 80_000.0
+
+
+def betts_coefficients(alpha):
+    """(C_L, C_D) at the angle of attack ``alpha`` [rad]."""
+    deg = np.rad2deg(alpha)
+    return -0.20704 + 0.029244 * deg, 0.07854 - 0.61592e-2 * deg + 0.621408e-3 * deg**2
+
+
+def betts_final_state(alpha, bank, knots):
+    """Fly the controls ``alpha``, ``bank`` [rad] (piecewise-linear in speed over the speed
+    ``knots`` [ft/s]) from the entry to 80,000 ft, by DOP853 at rtol 1e-12: the final
+    (latitude [rad], speed [ft/s], flight-path angle [rad], time [s])."""
+
+    def rhs(t, y):
+        h, _, lat, v, gam, psi = y
+        cl, cd = betts_coefficients(np.interp(v, knots, alpha))
+        b = np.interp(v, knots, bank)
+        r = RADIUS + h
+        g = MU / r**2
+        q = 0.5 * RHO0 * np.exp(-h / SCALE_HEIGHT) * v**2 * AREA
+        return [
+            v * np.sin(gam),
+            v * np.cos(gam) * np.sin(psi) / (r * np.cos(lat)),
+            v * np.cos(gam) * np.cos(psi) / r,
+            -q * cd / MASS - g * np.sin(gam),
+            q * cl * np.cos(b) / (MASS * v) + np.cos(gam) * (v / r - g / v),
+            q * cl * np.sin(b) / (MASS * v * np.cos(gam))
+            + v * np.cos(gam) * np.sin(psi) * np.tan(lat) / r,
+        ]
+
+    def floor(t, y):
+        return y[0] - FINAL_ALTITUDE
+
+    floor.terminal, floor.direction = True, -1
+    sol = solve_ivp(
+        rhs, (0, 4000), list(ENTRY), method="DOP853", rtol=1e-12, atol=1e-9, events=floor
+    )
+    yf = sol.y_events[0][0]
+    return float(yf[2]), float(yf[3]), float(yf[4]), float(sol.t_events[0][0])
