@@ -13,6 +13,7 @@ import platform
 import sys
 import time
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -26,12 +27,13 @@ EARTH = je.planets.EARTH
 H_E, N_MAX, BETA, TOL_DEG, RTOL = 120e3, 10.0, 100.0, 1e-6, 1e-10
 
 
-def jax_map(n_speeds, n_ld):
+def jax_map(n_speeds, n_ld, **options):
     speeds = np.linspace(10500.0, 12500.0, n_speeds)
     lds = np.linspace(0.1, 0.5, n_ld)
     v, ld = (a.ravel() for a in np.meshgrid(speeds, lds))
     veh = je.Vehicle.from_ballistic_coefficient(BETA, aero.Constant(jnp.asarray(ld), 1.0))
     kw = dict(limit_value=N_MAX, tol_deg=TOL_DEG, in_axes=(None, 0, 0, 0), rtol=RTOL, kernel="fast")
+    kw.update(options)
     t0 = time.perf_counter()
     c = je.corridor(EARTH, veh, H_E, jnp.asarray(v), **kw)
     jax.block_until_ready(c)
@@ -142,6 +144,17 @@ def main():
         difference_deg=abs(g_sp - float(c.undershoot_deg[-1])),
     )  # fmt: skip
     res["speedup_per_bound_vs_scipy"] = t_sp / res["seconds_per_bound_warm"]
+    # the same map with the 8th-order pair, at rtol 1e-12 (more accurate than Tsit5 at
+    # 1e-10 on the metrics flight: benchmarks/metrics_flight.py)
+    res8, c8, _, _ = jax_map(n_speeds, n_ld, solver=diffrax.Dopri8(), rtol=1e-12, atol=1e-14)
+    res8["max_bound_difference_from_tsit5_deg"] = float(
+        max(
+            np.nanmax(np.abs(np.asarray(c8.overshoot_deg) - np.asarray(c.overshoot_deg))),
+            np.nanmax(np.abs(np.asarray(c8.undershoot_deg) - np.asarray(c.undershoot_deg))),
+        )
+    )
+    res8["speedup_per_bound_vs_scipy"] = t_sp / res8["seconds_per_bound_warm"]
+    res["dopri8_rtol_1e-12"] = res8
     res["settings"] = dict(tol_deg=TOL_DEG, rtol=RTOL, limit_g=N_MAX, ballistic_coefficient=BETA,
                            note="2 CPU cores shared with other agents' jobs; one run")  # fmt: skip
     res["device"] = str(jax.devices()[0]) + " / " + platform.processor()

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -33,8 +34,15 @@ def main() -> None:
     veh = je.Vehicle.from_ballistic_coefficient(100.0, aero.Constant(0.3, 1.0), nose_radius=0.5)
     gammas = jnp.deg2rad(jnp.linspace(-6.0, -1.0, args.n))
     out, peaks = {"benchmark": "metrics_flight", "n": args.n}, {}
-    for kernel in ("fast", "diffrax"):
-        opts = je.SolverOptions(kernel=kernel)
+    for kernel, opts in (
+        ("fast", je.SolverOptions(kernel="fast")),
+        ("diffrax", je.SolverOptions(kernel="diffrax")),
+        # the 8th-order pair at rtol 1e-12: more accurate than Tsit5 at the default 1e-10
+        (
+            "fast_dopri8_rtol_1e-12",
+            je.SolverOptions(kernel="fast", solver=diffrax.Dopri8(), rtol=1e-12, atol=1e-14),
+        ),
+    ):
 
         def one(g, opts=opts):
             e = je.EntryState(jnp.asarray(120e3), jnp.asarray(7800.0), g)
@@ -51,6 +59,14 @@ def main() -> None:
     )
     out["max_rel_peak_load_difference"] = float(
         np.max(np.abs(np.asarray(peaks["fast"]) / np.asarray(peaks["diffrax"]) - 1))
+    )
+    out["dopri8_max_rel_peak_load_difference"] = float(
+        np.max(
+            np.abs(np.asarray(peaks["fast_dopri8_rtol_1e-12"]) / np.asarray(peaks["diffrax"]) - 1)
+        )
+    )
+    out["fast_over_dopri8"] = (
+        out["fast"]["us_per_trajectory"] / out["fast_dopri8_rtol_1e-12"]["us_per_trajectory"]
     )
     for k, v in out.items():
         print(f"{k:30s} {v}")
