@@ -1,4 +1,5 @@
-"""The metrics flight on both kernels: a batch of lifting entries to the ground.
+"""The metrics flight on both kernels: a batch of lifting entries to the ground (the
+planar model, then the same entries as 3-DOF entries over the rotating, oblate Earth).
 
 2,000 entry angles -6..-1 deg at 120 km, 7.8 km/s, L/D 0.3, beta 100 kg/m^2, every peak,
 apsis and terminal event of the flight (``metrics``), vmapped in one call, rtol 1e-10. The
@@ -67,6 +68,24 @@ def main() -> None:
     )
     out["fast_over_dopri8"] = (
         out["fast"]["us_per_trajectory"] / out["fast_dopri8_rtol_1e-12"]["us_per_trajectory"]
+    )
+    # the same entries over the rotating, oblate Earth (the 3-DOF model, bank 0): the
+    # metrics flight on both kernels
+    peaks3 = {}
+    for kernel in ("fast", "diffrax"):
+
+        def one3(g, kernel=kernel):
+            e = je.EntryState3D(jnp.asarray(120e3), jnp.asarray(7800.0), g)
+            return je.metrics(earth, veh, e, bank=0.0, kernel=kernel).peak_load_factor
+
+        compiled = jax.jit(jax.vmap(one3)).lower(gammas).compile()
+        peaks3[kernel], s = timed(compiled, gammas, repeat=2)
+        out[f"three_dof_{kernel}"] = {"us_per_trajectory": s / args.n * 1e6}
+    out["three_dof_diffrax_over_fast"] = (
+        out["three_dof_diffrax"]["us_per_trajectory"] / out["three_dof_fast"]["us_per_trajectory"]
+    )
+    out["three_dof_max_rel_peak_load_difference"] = float(
+        np.max(np.abs(np.asarray(peaks3["fast"]) / np.asarray(peaks3["diffrax"]) - 1))
     )
     for k, v in out.items():
         print(f"{k:30s} {v}")

@@ -591,5 +591,7 @@ def test_the_fast_kernel_solves_the_3dof_model_as_the_diffrax_path_does():
     assert ends["fast"][0] == ends["diffrax"][0]
     assert ends["fast"][0] == [je.Status.VERTICAL, je.Status.SKIPPED_OUT, je.Status.INVALID_INPUT]
     np.testing.assert_allclose(ends["fast"][1][:2], ends["diffrax"][1][:2], rtol=1e-7)
-    with pytest.raises(ValueError, match="metrics on the planar equations only"):
-        je.metrics(EARTH, VEHICLE, entry, bank=bank, kernel="fast")
+    # metrics runs the 3-DOF model on the fast kernel too
+    # (tests/test_fast_three_dof_metrics.py compares it with the diffrax path)
+    m = je.metrics(EARTH, VEHICLE, entry, bank=bank, kernel="fast")
+    assert int(m.status) in (je.Status.HIT_FLOOR, je.Status.SKIPPED_OUT, je.Status.VERTICAL)

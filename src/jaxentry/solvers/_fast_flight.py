@@ -1,7 +1,8 @@
 """The metrics flight on the fast kernel: one integration, extrema found after it.
 
-The same flight as :mod:`._flight` (the diffrax path) and the same :class:`Metrics`, but
-integrated by :func:`._kernel.integrate` in a single loop. On each accepted step the
+The same flight as :mod:`._flight` (the diffrax path) and the same :class:`Metrics` (or
+``Metrics3D``: either state model), but integrated by :func:`._kernel.integrate` in a
+single loop. On each accepted step the
 hook below checks the step's ends for:
 
 * the terminal events of :data:`._flight.EVENTS` (floor, exit upwards, minimum speed)
@@ -29,7 +30,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Bool
 
 from ..core._status import NORMAL_END, RUNNING, Status
-from ..equations._dynamics import time_vector_field
+from ..core._validity import finite_leaves, holds
 from ..equations._problem import EntryProblem
 from ._events import departs_exit_downwards, exit_condition, exit_level
 from ._flight import _Acc, _aero_rates, _assemble
@@ -48,7 +49,8 @@ from ._kernel import (
 from ._limits import ResolvedLimits
 from ._metrics_result import Metrics
 from ._options import SolverOptions, working_eps
-from ._segments import initial_state, input_ok, sanitise
+from ._segments import input_ok
+from ._state_model import AbstractStateModel, Planar
 
 __all__ = ["fly_fast"]
 
@@ -118,11 +120,17 @@ def fly_fast(
     limits: ResolvedLimits,
     opts: SolverOptions,
     stop_at_apex: Bool[ArrayLike, ""] = False,
+    model: AbstractStateModel | None = None,
 ) -> Metrics:
-    """The metrics flight on the fast kernel (same arguments and result as ``fly``)."""
+    """The metrics flight on the fast kernel (same arguments and result as ``fly``), for
+    either state model: the 3-DOF one brings its vector field, its bank program's leaves
+    (checked finite) and its vertical-flight end (``Status.VERTICAL``)."""
+    model = Planar() if model is None else model
     ok = input_ok(problem, None, None, limits)
-    problem = sanitise(problem, ok)
-    y0 = initial_state(problem)
+    if not model.fast_kernel:
+        ok &= holds(finite_leaves("bank", model))
+    problem = model.sanitise(problem, ok)
+    y0 = model.initial_state(problem)
     t_max = jnp.where(ok, problem.t_of_time(limits.max_time), 0.0)
     r_interface = problem.r_of_altitude(limits.interface_altitude)
     r_floor = problem.r_of_altitude(limits.floor_altitude)
@@ -131,7 +139,10 @@ def fly_fast(
     at_apex = jnp.asarray(stop_at_apex) | opts.stop_at_apex
 
     def vf(t, y):
-        return time_vector_field(t, y, problem, opts.equations)
+        return model.vector_field(t, y, problem, opts.equations)
+
+    def margin(y):  # > 0 while not vertical (the planar model: always 1)
+        return model.vertical_margin(y)
 
     f0 = vf(jnp.zeros(()), y0)
 
@@ -164,6 +175,7 @@ def fly_fast(
         stop = counted & at_apex
         event = jnp.asarray(RUNNING)
         event = jnp.where(stop, Status.TIME_LIMIT, event)
+        event = jnp.where((margin(ya) > 0) & (margin(y1) <= 0), Status.VERTICAL, event)
         event = jnp.where(v_min >= y1[1], Status.MIN_SPEED, event)
         event = jnp.where((ya[0] <= r_exit) & (y1[0] > r_exit), Status.SKIPPED_OUT, event)
         event = jnp.where(r_floor >= y1[0], Status.HIT_FLOOR, event)
@@ -210,9 +222,16 @@ def fly_fast(
     # -- the end: the terminal crossing inside the last step --------------------------------
     last = rebuild(vf, last_anchor, tab)
     theta_end, status = _end_crossing(
-        last, status, w.stop, r_floor, r_exit, v_min, departs_exit_downwards(problem, r_exit)
+        last,
+        status,
+        w.stop,
+        r_floor,
+        r_exit,
+        v_min,
+        departs_exit_downwards(problem, r_exit),
+        margin,
     )
-    ended = jnp.isin(status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED)))
+    ended = jnp.isin(status, jnp.asarray(_ENDS))
     ended |= w.stop
     y_cut = interpolate(last, theta_end)
     t_cut = last.t0 + theta_end * last.h
@@ -278,7 +297,9 @@ def fly_fast(
         seen_peri=seen_peri,
         n_apex=n_apex,
     )
-    return _assemble(problem, ok, t_end, y_end, status, acc, jnp.asarray(True), r_interface, w.stop)
+    return _assemble(
+        problem, ok, t_end, y_end, status, acc, jnp.asarray(True), r_interface, w.stop, model
+    )
 
 
 def _extremum(vf, tab, best: _Best, g, hi, value_fn):
@@ -313,13 +334,21 @@ def terminal_events(last: Step, r_floor, r_exit, v_min, departs_downwards=False)
     )
 
 
-def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min, departs_downwards):
-    """theta of the terminal crossing in the last step (first listed wins), and its status."""
-    running_end = jnp.isin(
-        status, jnp.asarray((Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED))
-    )
+#: The statuses that end the flight inside its last step (an event root-found there).
+_ENDS = (Status.HIT_FLOOR, Status.SKIPPED_OUT, Status.MIN_SPEED, Status.VERTICAL)
+
+
+def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min, departs_downwards, margin):
+    """theta of the terminal crossing in the last step (first listed wins), and its status.
+    ``margin``: the state model's margin to vertical flight (> 0 while not vertical)."""
+    running_end = jnp.isin(status, jnp.asarray(_ENDS))
     running_end |= stopped
     events = terminal_events(last, r_floor, r_exit, v_min, departs_downwards) + (
+        (
+            Status.VERTICAL,
+            (margin(last.y0) > 0) & (margin(last.y1) <= 0),
+            lambda th, s: margin(interpolate(s, th)),
+        ),
         (Status.TIME_LIMIT, stopped, lambda th, s: interpolate(s, th)[2]),
     )
     events = tuple((st, running_end & f, g) for st, f, g in events)

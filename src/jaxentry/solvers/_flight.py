@@ -157,15 +157,15 @@ def fly(
 ) -> Metrics:
     """The metrics flight: the package-internal core of ``metrics``, ``sweep``, ``corridor``.
 
-    On the fast kernel (:mod:`._fast_flight`) when ``opts.use_fast_kernel`` (planar
-    model only), else on the diffrax path (:func:`fly_diffrax`); the arguments are those
-    of :func:`fly_diffrax`.
+    On the fast kernel (:mod:`._fast_flight`) when ``opts.use_fast_kernel`` (either state
+    model), else on the diffrax path (:func:`fly_diffrax`); the arguments are those of
+    :func:`fly_diffrax`.
     """
     model = Planar() if model is None else model
-    if opts.use_fast_kernel and model.fast_kernel:
+    if opts.use_fast_kernel:
         from ._fast_flight import fly_fast
 
-        return fly_fast(problem, limits, opts, stop_at_apex)
+        return fly_fast(problem, limits, opts, stop_at_apex, model)
     return fly_diffrax(problem, limits, opts, stop_at_apex, model)
 
 

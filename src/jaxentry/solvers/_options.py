@@ -76,7 +76,7 @@ class SolverOptions:
         stop_at_apex: end ``metrics`` at the first apex after a periapsis (``metrics`` only).
         kernel: ``"diffrax"`` (default in this release), ``"fast"`` or ``"auto"``: which
             integrator runs
-            ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``; the planar model)
+            ``metrics`` (and so ``sweep``, ``corridor``, ``monte_carlo``; either state model)
             and ``solve_exact`` (either model: its 3-DOF solve too). ``"fast"`` is
             :mod:`jaxentry.solvers._kernel`: one integration per flight in one
             loop, the events found after it on the dense output (no restart per event);

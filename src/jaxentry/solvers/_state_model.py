@@ -35,7 +35,8 @@ _COS_VERTICAL = float(np.cos(np.deg2rad(89.5)))
 class AbstractStateModel(eqx.Module):
     """The state vector a time-domain solve integrates."""
 
-    #: whether the fast kernel (planar equations only) can integrate it
+    #: whether this is the planar model (its vector field needs no model object on the
+    #: fast kernel, and it has no bank program to check)
     fast_kernel: eqx.AbstractClassVar[bool]
     #: the index of the heating integral in the state
     heat_index: eqx.AbstractClassVar[int]
@@ -230,8 +231,8 @@ def state_model(
     """The state model of ``entry``: planar for an ``EntryState``, 3-DOF (with ``bank``)
     for an ``EntryState3D``; checks the options each allows, and (given the planet's
     ``atmosphere``) that a bank program in Mach has an atmosphere with temperature.
-    ``fast_3dof``: the caller runs the 3-DOF model on the fast kernel too
-    (``solve_exact``; the metrics flight's fast kernel is planar only)."""
+    ``fast_3dof`` is accepted for the callers of earlier releases and not read: both the
+    exact solve and the metrics flight run the 3-DOF model on the fast kernel."""
     if not isinstance(entry, EntryState3D):
         if bank is not None:
             raise ValueError(
@@ -239,12 +240,6 @@ def state_model(
                 "model steers with its aero model (e.g. programs.BankModulated)"
             )
         return Planar()
-    if opts.kernel == "fast" and not fast_3dof:
-        raise ValueError(
-            "kernel='fast' runs metrics on the planar equations only; the 3-DOF model "
-            "(EntryState3D) runs on the diffrax path (kernel='auto' or 'diffrax'); "
-            "solve_exact runs either model on the fast kernel"
-        )
     if opts.equations != "full":
         raise ValueError(
             f"equations={opts.equations!r} is a planar simplification; the 3-DOF model "
