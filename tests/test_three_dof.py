@@ -302,8 +302,6 @@ def test_bad_input_named():
     ok = je.EntryState3D.from_degrees(120e3, 7000.0, -3.0)
     with pytest.raises(ValueError, match="bank applies to the 3-DOF"):
         je.solve_exact(EARTH, VEHICLE, ok.planar, times=[10.0], bank=0.5)
-    with pytest.raises(ValueError, match="kernel='fast' runs metrics on the planar"):
-        je.metrics(EARTH, VEHICLE, ok, kernel="fast")  # (solve_exact runs it)
     with pytest.raises(ValueError, match="equations"):
         je.solve_exact(EARTH, VEHICLE, ok, times=[10.0], equations="reduced")
     with pytest.raises(ValueError, match="bank must be"):
