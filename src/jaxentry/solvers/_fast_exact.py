@@ -142,13 +142,7 @@ def fast_outputs(
     last = _rebuild(vf, last_anchor, tab)
     terminal = jnp.isin(status, jnp.asarray(_TERMINAL + (Status.REACHED,)))
     down = departs_exit_downwards(problem, r_exit)
-    events = terminal_events(last, r_floor, r_exit, v_min, down) + (
-        (
-            Status.VERTICAL,
-            (margin(last.y0) > 0) & (margin(last.y1) <= 0),
-            lambda th, s: margin(interpolate(s, th)),
-        ),
-    )
+    events = terminal_events(last, r_floor, r_exit, v_min, down, margin)
     events = tuple((st, terminal & f, g) for st, f, g in events)
     theta_end, end_status = event_crossing(last, status, events)
     t_cut = last.t0 + theta_end * last.h

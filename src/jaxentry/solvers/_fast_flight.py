@@ -314,10 +314,11 @@ def _extremum(vf, tab, best: _Best, g, hi, value_fn):
     return found, jnp.where(found, value_fn(t, y), -jnp.inf), t, y
 
 
-def terminal_events(last: Step, r_floor, r_exit, v_min, departs_downwards=False):
+def terminal_events(last: Step, r_floor, r_exit, v_min, departs_downwards, margin):
     """The shared terminal events of a last step, for :func:`._kernel.event_crossing`:
-    (status, fired at the step's end, condition) for the floor, the exit (upwards) and
-    the minimum speed, in that priority. ``departs_downwards``: the flight started exactly
+    (status, fired at the step's end, condition) for the floor, the exit (upwards), the
+    minimum speed and vertical flight (``margin``: the state model's margin to it, > 0
+    while not vertical), in that priority. ``departs_downwards``: the flight started exactly
     at the exit radius, descending (:func:`._events.departs_exit_downwards`); in its first
     step the exit is the climb back, not the start (:func:`._events.exit_condition`)."""
     y1 = last.y1
@@ -331,6 +332,11 @@ def terminal_events(last: Step, r_floor, r_exit, v_min, departs_downwards=False)
         (Status.HIT_FLOOR, y1[0] <= r_floor, lambda th, s: interpolate(s, th)[0] - r_floor),
         (Status.SKIPPED_OUT, (last.y0[0] <= r_exit) & (y1[0] > r_exit), exit_g),
         (Status.MIN_SPEED, y1[1] <= v_min, lambda th, s: interpolate(s, th)[1] - v_min),
+        (
+            Status.VERTICAL,
+            (margin(last.y0) > 0) & (margin(y1) <= 0),
+            lambda th, s: margin(interpolate(s, th)),
+        ),
     )
 
 
@@ -343,12 +349,7 @@ def _end_crossing(last: Step, status, stopped, r_floor, r_exit, v_min, departs_d
     ``margin``: the state model's margin to vertical flight (> 0 while not vertical)."""
     running_end = jnp.isin(status, jnp.asarray(_ENDS))
     running_end |= stopped
-    events = terminal_events(last, r_floor, r_exit, v_min, departs_downwards) + (
-        (
-            Status.VERTICAL,
-            (margin(last.y0) > 0) & (margin(last.y1) <= 0),
-            lambda th, s: margin(interpolate(s, th)),
-        ),
+    events = terminal_events(last, r_floor, r_exit, v_min, departs_downwards, margin) + (
         (Status.TIME_LIMIT, stopped, lambda th, s: interpolate(s, th)[2]),
     )
     events = tuple((st, running_end & f, g) for st, f, g in events)

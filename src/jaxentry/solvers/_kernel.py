@@ -242,7 +242,7 @@ def _combine(y, weights, ks):
     return y + sum(terms) if terms else y
 
 
-def rk_step(vf: Callable, t, y, f0, h, tableau: Tableau = None):
+def rk_step(vf: Callable, t, y, f0, h, tableau: Tableau | None = None):
     """One step of ``tableau`` (default Tsit5) from (t, y) with f0 = vf(t, y): (y1, f1,
     error estimate, stages)."""
     tab = TSIT5 if tableau is None else tableau
