@@ -131,6 +131,7 @@ nav:
       - jaxentry.planets: api/planets.md
       - jaxentry.programs: api/programs.md
       - jaxentry.guidance: api/guidance.md
+      - jaxentry.heating: api/heating.md
       - jaxentry.dispersions: api/dispersions.md
       - jaxentry.paper: api/paper.md
       - jaxentry.approximations: api/approximations.md

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import minimize_scalar
 
 #: Earth radius [ft], mu [ft^3/s^2], sea-level density [slug/ft^3], scale height [ft]
 RADIUS, MU, RHO0, SCALE_HEIGHT = 20_902_900.0, 0.14076539e17, 0.002378, 23_800.0
@@ -29,14 +30,23 @@ def betts_coefficients(alpha):
     return -0.20704 + 0.029244 * deg, 0.07854 - 0.61592e-2 * deg + 0.621408e-3 * deg**2
 
 
-def betts_final_state(alpha, bank, knots):
-    """Fly the controls ``alpha``, ``bank`` [rad] (piecewise-linear in speed over the speed
-    ``knots`` [ft/s]) from the entry to 80,000 ft, by DOP853 at rtol 1e-12: the final
-    (latitude [rad], speed [ft/s], flight-path angle [rad], time [s])."""
+def betts_heat_rate(h, v, alpha):
+    """Betts' wing leading-edge heat rate [BTU/ft^2/s] at altitude ``h`` [ft], speed ``v``
+    [ft/s] and angle of attack ``alpha`` [rad]: q_a(alpha [deg]) 17700 sqrt(rho)
+    (1e-4 v)^3.07, q_a = 1.0672181 - 0.019213774 a + 2.1286289e-4 a^2 - 1.0117249e-6 a^3."""
+    a = np.rad2deg(alpha)
+    q_a = 1.0672181 - 0.19213774e-1 * a + 0.21286289e-3 * a**2 - 0.10117249e-5 * a**3
+    return q_a * 17_700.0 * np.sqrt(RHO0 * np.exp(-h / SCALE_HEIGHT)) * (1e-4 * v) ** 3.07
+
+
+def _fly(alpha, bank, knots):
+    """The flight from the entry to 80,000 ft with the heat load as a 7th state, by DOP853
+    at rtol 1e-12 with dense output."""
 
     def rhs(t, y):
-        h, _, lat, v, gam, psi = y
-        cl, cd = betts_coefficients(np.interp(v, knots, alpha))
+        h, _, lat, v, gam, psi, _ = y
+        a = np.interp(v, knots, alpha)
+        cl, cd = betts_coefficients(a)
         b = np.interp(v, knots, bank)
         r = RADIUS + h
         g = MU / r**2
@@ -49,14 +59,48 @@ def betts_final_state(alpha, bank, knots):
             q * cl * np.cos(b) / (MASS * v) + np.cos(gam) * (v / r - g / v),
             q * cl * np.sin(b) / (MASS * v * np.cos(gam))
             + v * np.cos(gam) * np.sin(psi) * np.tan(lat) / r,
+            betts_heat_rate(h, v, a),
         ]
 
     def floor(t, y):
         return y[0] - FINAL_ALTITUDE
 
     floor.terminal, floor.direction = True, -1
-    sol = solve_ivp(
-        rhs, (0, 4000), list(ENTRY), method="DOP853", rtol=1e-12, atol=1e-9, events=floor
+    return solve_ivp(
+        rhs,
+        (0, 4000),
+        [*ENTRY, 0.0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-9,
+        events=floor,
+        dense_output=True,
     )
+
+
+def betts_final_state(alpha, bank, knots):
+    """Fly the controls ``alpha``, ``bank`` [rad] (piecewise-linear in speed over the speed
+    ``knots`` [ft/s]) from the entry to 80,000 ft, by DOP853 at rtol 1e-12: the final
+    (latitude [rad], speed [ft/s], flight-path angle [rad], time [s])."""
+    sol = _fly(alpha, bank, knots)
     yf = sol.y_events[0][0]
     return float(yf[2]), float(yf[3]), float(yf[4]), float(sol.t_events[0][0])
+
+
+def betts_heating(alpha, bank, knots):
+    """The same flight's (peak heat rate [BTU/ft^2/s], its time [s], heat load
+    [BTU/ft^2]): the peak from a dense sampling of the dense output (20,001 points),
+    refined by a bounded scalar maximisation between the best sample's neighbours."""
+    sol = _fly(alpha, bank, knots)
+    tf = float(sol.t_events[0][0])
+
+    def q(t):
+        y = sol.sol(t)
+        return betts_heat_rate(y[0], y[3], np.interp(y[3], knots, alpha))
+
+    ts = np.linspace(0.0, tf, 20_001)
+    i = int(np.argmax(q(ts)))
+    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
+    best = minimize_scalar(lambda t: -q(t), bounds=(lo, hi), method="bounded",
+                           options={"xatol": 1e-10})  # fmt: skip
+    return float(q(best.x)), float(best.x), float(sol.y_events[0][0][6])

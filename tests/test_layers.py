@@ -28,6 +28,7 @@ PUBLIC = (
     "planets",
     "programs",
     "guidance",
+    "heating",
     "dispersions",
     "paper",
     "approximations",

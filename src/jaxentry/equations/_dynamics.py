@@ -27,7 +27,6 @@ from __future__ import annotations
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._formulas import heating_integrand
 from ._problem import EntryProblem
 
 __all__ = ["time_vector_field", "log_density_vector_field", "three_dof_vector_field", "EQUATIONS"]
@@ -53,7 +52,7 @@ def time_vector_field(
     dv = -0.5 * cd * rho * v**2 - sg / one_r**2
     dgamma = (0.5 * cl * rho * v**2 - cg / one_r**2 + v**2 * cg / one_r) / v
     dphi = v * cg / one_r
-    dw = heating_integrand(rho, v)
+    dw = problem.heating_integrand(v, rho, r, t, gamma)
     return jnp.stack([dr, dv, dgamma, dphi, dw])
 
 
@@ -139,5 +138,5 @@ def three_dof_vector_field(
     dpsi = (jnp.dot(acc, e_psi) + v**2 * cg**2 * sp * jnp.tan(lat) / one_r) / (v * cg)
     dlon = v * cg * sp / (one_r * cl_)
     dlat = v * cg * cp / one_r
-    dw = heating_integrand(rho, v)
+    dw = problem.heating_integrand(v, rho, r, t, gamma)
     return jnp.stack([dr, dv, dgamma, dlon, dlat, dpsi, dw])

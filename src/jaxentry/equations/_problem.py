@@ -162,6 +162,39 @@ class EntryProblem(eqx.Module):
             mach=mach,
         )
 
+    # -- heating in dimensionless variables ---------------------------------------------
+    @property
+    def heat_integrand_unit(self) -> Float[Array, ""]:
+        """The user's units of one dimensionless heating integrand: sqrt(rho_s) v_c^3
+        [mass^1/2 length^3/2 / time^3] for Sutton-Graves (the integrand is sqrt(rho) v^3),
+        and for a heating model the Sutton-Graves rate at unit nose radius, k sqrt(rho_s)
+        v_c^3 [power/area] (so that its integrand is of the same size)."""
+        base = jnp.sqrt(self.density_scale) * self.speed_scale**3
+        return base if self.vehicle.heating is None else self.planet.sutton_graves * base
+
+    @property
+    def heat_rate_scale(self) -> Float[Array, ""]:
+        """The heat rate [power/area] of a unit dimensionless heating integrand: the
+        Sutton-Graves k / sqrt(r_n) times :attr:`heat_integrand_unit`, the unit itself for
+        a heating model, NaN for a vehicle without heating."""
+        vehicle = self.vehicle
+        if vehicle.heating is not None:
+            return self.heat_integrand_unit
+        if vehicle.nose_radius is None:
+            return jnp.asarray(jnp.nan)
+        k = self.planet.sutton_graves / jnp.sqrt(vehicle.nose_radius)
+        return k * self.heat_integrand_unit
+
+    def heating_integrand(self, v, rho, r, t, gamma):
+        """The dimensionless heat rate that the heating integral integrates: sqrt(rho)
+        v^3 (Sutton-Graves up to k / sqrt(r_n)), or the vehicle's heating model over
+        :attr:`heat_integrand_unit`."""
+        heating = self.vehicle.heating
+        if heating is None:
+            return jnp.sqrt(rho) * v**3
+        q = heating(self.condition(v, rho, r, t, gamma), self.vehicle)
+        return jnp.asarray(q) / self.heat_integrand_unit
+
     def coefficients(self, v, rho, r, t, gamma):
         """(C_L, C_D) at dimensionless speed v, density rho, altitude r, time t."""
         cl, cd = self.vehicle.aero(self.condition(v, rho, r, t, gamma))

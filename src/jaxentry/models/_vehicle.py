@@ -9,6 +9,7 @@ from jaxtyping import Array, ArrayLike, Float
 from ..core._validate import Rule, as_float, check_positive
 from ..core._validity import check
 from ._aero import AbstractAero
+from ._heating import AbstractHeating
 
 __all__ = ["Vehicle"]
 
@@ -24,12 +25,18 @@ class Vehicle(eqx.Module):
         area_over_mass: reference area over mass A/m [length^2/mass].
         aero: lift and drag model, :class:`jaxentry.aero.AbstractAero`.
         nose_radius: effective nose radius [length] for stagnation-point heating
-            (Sutton-Graves); ``None`` if heating is not wanted.
+            (Sutton-Graves, with the planet's ``sutton_graves`` constant); ``None`` if
+            heating is not wanted or ``heating`` gives it.
+        heating: another heat-rate correlation, :class:`jaxentry.heating.AbstractHeating`
+            (the metrics' peak heat rate and heat load, and ``solve_exact``'s
+            ``heat_integral``, are then that correlation's); at most one of
+            ``nose_radius`` and ``heating``.
     """
 
     area_over_mass: Float[Array, ""] = eqx.field(converter=as_float)
     aero: AbstractAero
     nose_radius: Float[Array, ""] | None = eqx.field(converter=_optional_float, default=None)
+    heating: AbstractHeating | None = None
 
     def validity(self) -> list:
         """``(Rule, value)`` items: area over mass > 0 and, if given, nose radius > 0."""
@@ -44,6 +51,23 @@ class Vehicle(eqx.Module):
 
     def __check_init__(self):
         check(self.validity())
+        if self.heating is not None:
+            if not isinstance(self.heating, AbstractHeating):
+                raise TypeError(
+                    "heating must be a jaxentry.heating.AbstractHeating model or None; got "
+                    f"{type(self.heating).__name__}"
+                )
+            if self.nose_radius is not None:
+                raise ValueError(
+                    "give nose_radius (Sutton-Graves heating) or heating (another "
+                    "correlation), not both"
+                )
+            self.heating.check(self)
+
+    @property
+    def has_heating(self) -> bool:
+        """Whether the flights compute a heat rate (a nose radius or a heating model)."""
+        return self.nose_radius is not None or self.heating is not None
 
     @classmethod
     def from_ballistic_coefficient(

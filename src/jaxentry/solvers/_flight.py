@@ -7,7 +7,8 @@ interface, the minimum speed or the time limit) as a ``lax.scan`` of event-termi
 **extremum** of the trajectory, found as a root-found event with a real-valued condition:
 
 * a peak of the aerodynamic load factor, where ``d n / d t = 0`` (down-crossing);
-* a peak of the Sutton-Graves heat rate, where ``d q / d t = 0`` (down-crossing);
+* a peak of the heat rate (Sutton-Graves, or the vehicle's heating model), where
+  ``d q / d t = 0`` (down-crossing);
 * a periapsis (altitude minimum, the flight-path angle crosses 0 upwards) and an apex
   (altitude maximum, downwards).
 
@@ -27,7 +28,7 @@ from jaxtyping import Array, ArrayLike, Bool
 
 from ..core._status import NORMAL_END, RUNNING, Outcome, Status
 from ..core._validity import finite_leaves, holds
-from ..equations._formulas import aero_acceleration, heating_integrand, keplerian_apsides
+from ..equations._formulas import aero_acceleration, keplerian_apsides
 from ..equations._problem import EntryProblem
 from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable, exit_level
 from ._limits import ResolvedLimits
@@ -57,7 +58,8 @@ def _aero_rates(t, y, problem: EntryProblem):
     r, v, gamma = y[0], y[1], y[2]
     rho = problem.rho(r)
     cl, cd = problem.coefficients(v, rho, r, t, gamma)
-    return jnp.stack([aero_acceleration(rho, v, cl, cd), heating_integrand(rho, v)])
+    heat = problem.heating_integrand(v, rho, r, t, gamma)
+    return jnp.stack([aero_acceleration(rho, v, cl, cd), heat])
 
 
 def _rates_dot(t, y, args: _Args):
@@ -273,15 +275,8 @@ def _assemble(
     ts = problem.time_of_t
     g0 = planet.standard_gravity
     load = dim(acc.load[0], lambda a: problem.acceleration_scale * a / g0)
-    if vehicle.nose_radius is None:
-        q_scale = nan
-    else:
-        # the dimensionless heating integrand -> the heat rate k sqrt(rho / r_n) V^3
-        q_scale = (
-            planet.sutton_graves
-            / jnp.sqrt(vehicle.nose_radius)
-            * heating_integrand(problem.density_scale, problem.speed_scale)
-        )
+    # the dimensionless heating integrand -> the heat rate (NaN without heating)
+    q_scale = problem.heat_rate_scale
     qpk = dim(acc.heat[0], lambda w: q_scale * w)
     heat_load = dim(y_end[model.heat_index], lambda w: q_scale * problem.time_scale * w)
     h_end, v_end, g_end = h(y_end[0]), vs(y_end[1]), y_end[2]
@@ -311,7 +306,7 @@ def _assemble(
     undecided = jnp.where(bound, Outcome.IN_FLIGHT, Outcome.FLYBY)
     outcome = jnp.where(timed_out & ~skipped, undecided, outcome)
     outcome = jnp.where(normal, outcome, Outcome.FAILED)
-    heating = normal & (vehicle.nose_radius is not None)
+    heating = normal & vehicle.has_heating
     lateral = model.end_lateral(problem, y_end)
     result = Metrics3D if len(lateral) > 1 else Metrics
     return result(

@@ -46,7 +46,7 @@ from ..models._programs import ConstantSchedule
 from ..models._state_3d import EntryState3D, local_basis
 from ..models._vehicle import Vehicle
 from ._segments import problem_items
-from ._state_model import ThreeDOF, _heat_scale
+from ._state_model import ThreeDOF
 
 __all__ = ["fly_guided", "GuidedFlight"]
 
@@ -78,8 +78,9 @@ class GuidedFlight(eqx.Module):
             [length]: positive short of it, negative past it.
         crossrange_error: the target's crossrange at the end [length], positive right.
         miss_distance: great-circle distance from the end point to the target [length].
-        heat_load: the Sutton-Graves heat load at the end [energy/area], as in
-            ``Metrics``: NaN where the vehicle has no ``nose_radius``.
+        heat_load: the heat load at the end [energy/area], as in ``Metrics``
+            (Sutton-Graves, or the vehicle's ``heating`` model): NaN where the vehicle
+            has neither ``nose_radius`` nor ``heating``.
         reversals: the number of bank reversals.
         exit_periapsis_altitude, exit_apoapsis_altitude: the apsides [length] of the
             Keplerian (drag-free) orbit through the end state, with the planet's rotation
@@ -368,13 +369,10 @@ def _flight(problem, guidance, lateral, limits, target, v_final, cycle, n, n_cyc
 
 
 def _heat_load(problem, w):
-    """The Sutton-Graves heat load [energy/area] from the dimensionless integral ``w`` of
-    ``sqrt(rho) v^3``; NaN without a nose radius (as in ``Metrics``)."""
-    vehicle = problem.vehicle
-    if vehicle.nose_radius is None:
-        return jnp.full_like(w, jnp.nan)
-    k = problem.planet.sutton_graves / jnp.sqrt(vehicle.nose_radius)
-    return k * w * _heat_scale(problem)
+    """The heat load [energy/area] from the dimensionless heating integral ``w``
+    (Sutton-Graves or the vehicle's heating model); NaN without heating (as in
+    ``Metrics``)."""
+    return problem.heat_rate_scale * problem.time_scale * w
 
 
 def _assemble(problem, target, record, status, y_end, t_end, reversals) -> GuidedFlight:

@@ -35,10 +35,11 @@ class Metrics(eqx.Module):
             ``peak_load_altitude`` [length], ``peak_load_speed`` [length/time] and
             ``peak_load_time`` [time] where it occurred.
         peak_heat_rate: largest Sutton-Graves stagnation heat rate
-            ``k sqrt(rho / r_n) V^3`` [power/area in the user's units, W/m^2 in SI], with its
-            altitude, speed and time. NaN if ``vehicle.nose_radius`` is None.
+            ``k sqrt(rho / r_n) V^3`` [power/area in the user's units, W/m^2 in SI], or of
+            the vehicle's ``heating`` model (:mod:`jaxentry.heating`), with its altitude,
+            speed and time. NaN if the vehicle has neither ``nose_radius`` nor ``heating``.
         heat_load: time integral of the heat rate over the flight [energy/area, J/m^2 in
-            SI]. NaN if ``vehicle.nose_radius`` is None.
+            SI]. NaN without heating, as above.
         min_altitude: lowest altitude of the flight [length], and ``min_altitude_speed``.
         downrange: surface arc length flown [length]; ``time_of_flight`` [time].
         final_altitude, final_speed, final_flight_path_angle: the state at the end.

@@ -84,7 +84,7 @@ class AbstractStateModel(eqx.Module):
 
 
 def _heat_scale(problem: EntryProblem):
-    return jnp.sqrt(problem.density_scale) * problem.speed_scale**3 * problem.time_scale
+    return problem.heat_integrand_unit * problem.time_scale
 
 
 class Planar(AbstractStateModel):

@@ -107,7 +107,10 @@ class Trajectory(AbstractTrajectory):
         time: since entry [time].
         downrange: surface arc length from the entry point [length].
         heat_integral: integral of sqrt(rho) v^3 dt from entry, in the user's units; the
-            Sutton-Graves heat load is ``k / sqrt(nose_radius)`` times it.
+            Sutton-Graves heat load is ``k / sqrt(nose_radius)`` times it. For a vehicle
+            with a ``heating`` model (:mod:`jaxentry.heating`), ``solve_exact`` gives
+            that model's heat load [energy/area] instead (the series always gives the
+            sqrt(rho) v^3 integral).
         reached: whether each output point was reached. Points not reached are NaN, and
             ``status`` says why.
         status: :class:`~jaxentry.Status` code per trajectory, shape (*batch,).

@@ -120,8 +120,8 @@ class CorridorLimit:
         grows_steeper: True if the metric grows as the entry steepens (peak load, peak
             heat rate): the bound is the sign change nearest the shallow end. False if it
             grows as the entry shallows (heat load): nearest the steep end.
-        needs_nose_radius: the metric is a heating output (``vehicle.nose_radius``
-            required).
+        needs_nose_radius: the metric is a heating output (``vehicle.nose_radius`` or a
+            ``vehicle.heating`` model required).
         unit: of the limit value, for documentation (e.g. ``"g"``, ``"W/m^2 in SI"``).
     """
 
@@ -622,8 +622,11 @@ def corridor(
         if limit_value is None:
             raise ValueError("limit_value must be given (> 0) for kind='entry'")
         check_positive("limit_value", limit_value)
-        if limit.needs_nose_radius and vehicle.nose_radius is None:
-            raise ValueError(f"limit={limit.name!r} needs vehicle.nose_radius (> 0, length)")
+        if limit.needs_nose_radius and not vehicle.has_heating:
+            raise ValueError(
+                f"limit={limit.name!r} needs vehicle.nose_radius (> 0, length) or a "
+                "vehicle.heating model"
+            )
         value_name, value = "limit_value", limit_value
     else:
         if target_apoapsis is None:

@@ -177,9 +177,10 @@ def guided_outputs(
                 "capture_orbit must be (periapsis altitude, apoapsis altitude) with "
                 f"0 < periapsis <= apoapsis [length]; got {(lo, hi)}"
             )
-    if "heat_load" in names and vehicle.nose_radius is None:
+    if "heat_load" in names and not vehicle.has_heating:
         raise ValueError(
-            "output 'heat_load' needs the vehicle's nose_radius (the Sutton-Graves heat rate)"
+            "output 'heat_load' needs the vehicle's nose_radius (the Sutton-Graves heat "
+            "rate) or a vehicle.heating model"
         )
     return GuidedOutputs(
         names=names,

@@ -24,11 +24,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..models._atmosphere import Exponential
+from ..models._heating import AngleOfAttackHeating
 from ..models._planet import Planet
 from ..models._programs import AngleOfAttack, PiecewiseLinear
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
-from ._optimise import Constraint, OptimiseResult, final_speed_window, optimise_program
+from ._optimise import (
+    Constraint,
+    OptimiseResult,
+    final_speed_window,
+    max_heat_rate,
+    optimise_program,
+)
 
 __all__ = ["OptimalEntryProblem", "shuttle_max_crossrange", "shuttle_aero", "shuttle_heat_rate"]
 
@@ -56,7 +63,9 @@ def shuttle_aero(alpha: Any, params: Any = None) -> tuple[Any, Any]:
 def shuttle_heat_rate(density: Any, speed: Any, alpha: Any) -> Any:
     """Betts' wing leading-edge heat rate [BTU/ft^2/s] of density [slug/ft^3], speed
     [ft/s] and angle of attack [rad]: ``q_a(alpha) * 17700 sqrt(rho) (1e-4 v)^3.07``.
-    (Not yet a metric of the flight: the heat-limited problem is not posed here.)"""
+    The problem's vehicle carries it as its heating model
+    (:class:`jaxentry.heating.AngleOfAttackHeating`), so the metrics' peak heat rate is
+    this rate."""
     a = jnp.rad2deg(alpha)
     q_a = _QA[0] + _QA[1] * a + _QA[2] * a**2 + _QA[3] * a**3
     return q_a * 17_700.0 * jnp.sqrt(density) * (1e-4 * speed) ** 3.07
@@ -104,7 +113,11 @@ class OptimalEntryProblem(NamedTuple):
 
 
 def shuttle_max_crossrange(
-    knots: int = 20, *, alpha_deg: float = 17.4, bank_deg: tuple[float, float] = (-75.0, 0.0)
+    knots: int = 20,
+    *,
+    alpha_deg: float = 17.4,
+    bank_deg: tuple[float, float] = (-75.0, 0.0),
+    heat_limit: float | None = None,
 ) -> OptimalEntryProblem:
     """Betts' Space Shuttle maximum-crossrange re-entry (see the module docstring).
 
@@ -114,17 +127,22 @@ def shuttle_max_crossrange(
             and dymos' 17.4 deg).
         bank_deg: the initial bank angle [deg] at entry speed and at the final speed,
             linear between (dymos' guess, -75 to 0 deg; negative turns north).
+        heat_limit: an upper limit on Betts' wing leading-edge heat rate
+            (:func:`shuttle_heat_rate`) [BTU/ft^2/s], a constraint on the flight's peak
+            heat rate; Betts' heat-limited problem is ``heat_limit=70.0``. ``None``: no
+            limit (the heat rate is still reported by the metrics).
 
     Returns:
         An :class:`OptimalEntryProblem` in ft, slug, s: maximise ``final_latitude`` [rad]
         subject to final speed = 2,500 ft/s and final flight-path angle = -5 deg at the
         80,000 ft floor. ``published`` = 34.1412 deg (in rad), ``published_time`` =
-        2,008.59 s. The heat-limited variant (30.6255 deg) needs Betts' alpha-dependent
-        heat rate (:func:`shuttle_heat_rate`) as a metric of the flight, which the
-        metrics flight does not carry yet.
+        2,008.59 s; with ``heat_limit=70.0``, Betts' heat-limited optimum, 30.6255 deg
+        at 2,198.67 s.
     """
     if not isinstance(knots, int) or isinstance(knots, bool) or knots < 2:
         raise ValueError(f"knots must be an int >= 2; got {knots!r}")
+    if heat_limit is not None and not (np.isfinite(heat_limit) and heat_limit > 0):
+        raise ValueError(f"heat_limit must be > 0 (BTU/ft^2/s) or None; got {heat_limit!r}")
     planet = Planet(
         _RADIUS, _MU, Exponential(_RHO0, _SCALE_HEIGHT), standard_gravity=_G0
     )  # no rotation, no J2: Betts' model
@@ -134,7 +152,11 @@ def shuttle_max_crossrange(
     bank = PiecewiseLinear(
         speeds, np.deg2rad(np.linspace(end, start, knots)), variable="speed"
     )  # values at increasing speed: the final bank first
-    vehicle = Vehicle(aero=AngleOfAttack(alpha, shuttle_aero), area_over_mass=_AREA * _G0 / _WEIGHT)
+    vehicle = Vehicle(
+        aero=AngleOfAttack(alpha, shuttle_aero),
+        area_over_mass=_AREA * _G0 / _WEIGHT,
+        heating=AngleOfAttackHeating(shuttle_heat_rate),
+    )
     entry = EntryState3D.from_degrees(260_000.0, 25_600.0, -1.0, 0.0, 0.0, 90.0)
     gamma_f = float(np.deg2rad(-5.0))
     constraints = [
@@ -143,6 +165,9 @@ def shuttle_max_crossrange(
                    upper=False),
         Constraint("final_flight_path_angle <= -5 deg", "final_flight_path_angle", gamma_f),
     ]  # fmt: skip
+    if heat_limit is not None:
+        constraints.append(max_heat_rate(float(heat_limit)))
+    limited = heat_limit is not None
     return OptimalEntryProblem(
         planet=planet,
         vehicle=vehicle,
@@ -153,8 +178,8 @@ def shuttle_max_crossrange(
         constraints=constraints,
         parameters=_alpha_values,
         floor_altitude=80_000.0,
-        published=float(np.deg2rad(34.1412)),
-        published_time=2_008.59,
+        published=float(np.deg2rad(30.6255 if limited else 34.1412)),
+        published_time=2_198.67 if limited else 2_008.59,
         source="Betts, Practical Methods for Optimal Control and Estimation Using "
         "Nonlinear Programming, 2nd ed. (SIAM 2010), sec. 6.1",
     )

@@ -106,7 +106,8 @@ def max_load_factor(limit: float) -> Constraint:
 
 
 def max_heat_rate(limit: float) -> Constraint:
-    """peak heat rate <= limit [power/area] (needs ``vehicle.nose_radius``)."""
+    """peak heat rate <= limit [power/area] (needs ``vehicle.nose_radius`` or a
+    ``vehicle.heating`` model)."""
     return Constraint("peak_heat_rate <= limit", "peak_heat_rate", limit)
 
 
