@@ -87,10 +87,21 @@ def betts_final_state(alpha, bank, knots):
     return float(yf[2]), float(yf[3]), float(yf[4]), float(sol.t_events[0][0])
 
 
-def betts_heating(alpha, bank, knots):
-    """The same flight's (peak heat rate [BTU/ft^2/s], its time [s], heat load
-    [BTU/ft^2]): the peak from a dense sampling of the dense output (20,001 points),
-    refined by a bounded scalar maximisation between the best sample's neighbours."""
+def _peak(f, tf):
+    """The largest value of ``f`` on [0, tf] and its time: the best of 20,001 samples,
+    refined by a bounded scalar maximisation between its neighbours."""
+    ts = np.linspace(0.0, tf, 20_001)
+    i = int(np.argmax(f(ts)))
+    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
+    best = minimize_scalar(lambda t: -f(t), bounds=(lo, hi), method="bounded",
+                           options={"xatol": 1e-10})  # fmt: skip
+    return float(f(best.x)), float(best.x)
+
+
+def betts_peaks(alpha, bank, knots):
+    """The same flight's peaks from its dense output: ``heat_rate`` [BTU/ft^2/s] and
+    ``dynamic_pressure`` [lbf/ft^2] with their times (``*_time`` [s]), and ``heat_load``
+    [BTU/ft^2]."""
     sol = _fly(alpha, bank, knots)
     tf = float(sol.t_events[0][0])
 
@@ -98,9 +109,11 @@ def betts_heating(alpha, bank, knots):
         y = sol.sol(t)
         return betts_heat_rate(y[0], y[3], np.interp(y[3], knots, alpha))
 
-    ts = np.linspace(0.0, tf, 20_001)
-    i = int(np.argmax(q(ts)))
-    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
-    best = minimize_scalar(lambda t: -q(t), bounds=(lo, hi), method="bounded",
-                           options={"xatol": 1e-10})  # fmt: skip
-    return float(q(best.x)), float(best.x), float(sol.y_events[0][0][6])
+    def q_dyn(t):
+        y = sol.sol(t)
+        return 0.5 * RHO0 * np.exp(-y[0] / SCALE_HEIGHT) * y[3] ** 2
+
+    out = {"heat_load": float(sol.y_events[0][0][6])}
+    for name, f in (("heat_rate", q), ("dynamic_pressure", q_dyn)):
+        out[name], out[f"{name}_time"] = _peak(f, tf)
+    return out

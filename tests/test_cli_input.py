@@ -24,6 +24,10 @@ CASES = [
     (["corridor", "--speeds", "10000", "12000", "2.5"], "--speeds N must be an integer"),
     (["corridor", "--lift-to-drag", "-0.3"], "--lift-to-drag must lie in [0, 10]"),
     (["corridor", "--limit", "heat_rate"], "--limit heat_rate needs --limit-value"),
+    (
+        ["corridor", "--limit", "dynamic_pressure"],
+        "--limit dynamic_pressure needs --limit-value (Pa in SI)",
+    ),
     (["corridor", "--limit-value", "0"], "--limit-value must be > 0"),
     (["corridor", "--kind", "aerocapture"], "needs --target-apoapsis"),
     (["corridor", "--kind", "aerocapture", "--target-apoapsis", "-400000"], "--target-apoapsis"),

@@ -27,7 +27,7 @@ def _metrics(n: int | None) -> je.Metrics:
             values[f.name] = rng.choice([2, 1, 5], size=shape).astype(np.int32)
         elif f.name in ("outcome", "n_skips"):
             values[f.name] = rng.integers(0, 3, size=shape).astype(np.int32)
-        elif f.name in ("complete", "heating", "exit_bound"):
+        elif f.name in ("complete", "heating", "exit_bound", "pressure_peaks"):
             values[f.name] = rng.random(shape) < 0.5
         else:
             values[f.name] = rng.normal(size=shape) * 1e3

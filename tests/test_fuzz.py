@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 import jaxentry as je
+from jaxentry.solvers._metrics_result import PRESSURE_FIELDS
 
 SEED = 20240611
 EARTH = je.planets.EARTH
@@ -256,6 +257,8 @@ def _check_metrics_finite(x, m, *, expect_heating):
             fine |= np.isnan(val) & ~heating
         if name in UNBOUND_FIELDS:
             fine |= (val == np.inf) & ~exit_bound
+        if name in PRESSURE_FIELDS:  # the fast kernel's: NaN and flagged on the diffrax path
+            fine |= np.isnan(val) & ~np.asarray(getattr(m, "pressure_peaks", ok), bool)
         bad = ok & ~fine
         if bad.any():
             errors.append(f"{name} not finite on a success status: " + report(bad, x, m, [name]))

@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from reference_betts import betts_heating
+from reference_betts import betts_peaks
 
 import jaxentry as je
 from jaxentry.heating import AngleOfAttackHeating, HeatRateFunction
@@ -82,16 +82,23 @@ def test_betts_heat_rate_against_his_equations_in_scipy():
     # a varied angle-of-attack program, so that q_a(alpha) changes along the flight
     alpha = alpha + np.deg2rad(np.array([3.0, -2.0, 4.0, 1.0, -3.0, 2.0]))
     veh = eqx.tree_at(lambda v: v.aero.angle.values, prob.vehicle, jnp.asarray(alpha))
-    q_peak, t_peak, load = betts_heating(
-        alpha, np.asarray(prob.bank.values), np.asarray(prob.bank.knots)
-    )
+    ref = betts_peaks(alpha, np.asarray(prob.bank.values), np.asarray(prob.bank.knots))
     for kernel in ("fast", "diffrax"):
         m = je.metrics(prob.planet, veh, prob.entry, bank=prob.bank,
                        floor_altitude=prob.floor_altitude, kernel=kernel)  # fmt: skip
         assert int(m.status) == int(je.Status.HIT_FLOOR)
-        np.testing.assert_allclose(float(m.peak_heat_rate), q_peak, rtol=1e-8)
-        np.testing.assert_allclose(float(m.peak_heat_rate_time), t_peak, rtol=1e-4)
-        np.testing.assert_allclose(float(m.heat_load), load, rtol=1e-8)
+        np.testing.assert_allclose(float(m.peak_heat_rate), ref["heat_rate"], rtol=1e-8)
+        np.testing.assert_allclose(float(m.peak_heat_rate_time), ref["heat_rate_time"],
+                                   rtol=1e-4)  # fmt: skip
+        np.testing.assert_allclose(float(m.heat_load), ref["heat_load"], rtol=1e-8)
+        if kernel == "fast":  # the dynamic pressure's peak (lbf/ft^2), a fast-kernel field
+            assert bool(m.pressure_peaks)
+            np.testing.assert_allclose(float(m.peak_dynamic_pressure), ref["dynamic_pressure"],
+                                       rtol=1e-8)  # fmt: skip
+            np.testing.assert_allclose(float(m.peak_dynamic_pressure_time),
+                                       ref["dynamic_pressure_time"], rtol=1e-4)  # fmt: skip
+        else:
+            assert not bool(m.pressure_peaks) and np.isnan(float(m.peak_dynamic_pressure))
 
 
 @pytest.mark.slow
@@ -116,3 +123,24 @@ def test_heat_rate_gradients_match_central_differences():
         scale = max(abs(central), 1e-3 * value)
         assert abs(reverse[i] - central) <= 1e-5 * scale + 1e-6 * value, (i, reverse[i], central)
         assert abs(forward - central) <= 1e-5 * scale + 1e-6 * value, (i, forward, central)
+
+
+@pytest.mark.slow
+def test_a_corridor_heat_limit_reads_the_heating_model():
+    with_nose, with_model = _vehicles()
+    speeds = np.array([7_500.0, 9_000.0])
+    kw = dict(limit="heat_rate", limit_value=1.5e6, tol_deg=1e-8)
+    a = je.corridor(EARTH, with_nose, 120e3, speeds, **kw)
+    b = je.corridor(EARTH, with_model, 120e3, speeds, **kw)
+    np.testing.assert_array_equal(np.asarray(b.undershoot_status), np.asarray(a.undershoot_status))
+    steep_a, steep_b = np.asarray(a.undershoot), np.asarray(b.undershoot)
+    ok = np.isfinite(steep_a)
+    assert ok.any()
+    np.testing.assert_allclose(steep_b[ok], steep_a[ok], atol=1e-9)  # rad
+    # and the bound is where the model's peak heat rate meets the limit (lift up)
+    i = int(np.flatnonzero(ok)[0])
+    m = je.metrics(EARTH, with_model, je.EntryState(120e3, speeds[i], steep_b[i]))
+    np.testing.assert_allclose(float(m.peak_heat_rate), 1.5e6, rtol=1e-5)
+    bare = je.Vehicle(with_nose.area_over_mass, with_nose.aero)
+    with pytest.raises(ValueError, match="needs vehicle.nose_radius .* or a vehicle.heating"):
+        je.corridor(EARTH, bare, 120e3, speeds, **kw)

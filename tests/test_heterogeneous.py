@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 import jaxentry as je
+from jaxentry.solvers._metrics_result import PRESSURE_FIELDS
 from jaxentry.studies._stragglers import (
     BUDGET_STATUSES,
     DEFAULT_FIRST_PASS_STEPS,
@@ -115,6 +116,8 @@ def test_two_pass_equals_one_full_pass_bit_for_bit(runs):
             fine |= ~heating
         if name in ("capture_margin", "exit_apoapsis_altitude"):
             fine |= (val == np.inf) & ~bound
+        if name in PRESSURE_FIELDS:
+            fine |= ~np.asarray(out.pressure_peaks)
         assert np.all(fine[ok]), f"{name} not finite on a normal status"
         assert np.all(np.isnan(val[~ok])), f"{name} not NaN on a failed status"
     # the batch is heterogeneous: mostly normal ends, and some failures

@@ -22,20 +22,31 @@ EARTH = je.planets.EARTH
 FLOAT_FIELDS = [
     k
     for k, v in je.Metrics.__dataclass_fields__.items()
-    if k not in ("status", "outcome", "complete", "n_skips", "heating", "exit_bound")
+    if k
+    not in (
+        "status",
+        "outcome",
+        "complete",
+        "n_skips",
+        "heating",
+        "exit_bound",
+        "pressure_peaks",
+    )  # fmt: skip
 ]
 HEAT = ("peak_heat_rate", "peak_heat_rate_altitude", "peak_heat_rate_speed")
 HEAT += ("peak_heat_rate_time", "heat_load")
 
 
 def _assert_promise(m):
-    """A normal status means finite outputs, except the two flagged cases."""
+    """A normal status means finite outputs, except the three flagged cases."""
     ok = np.asarray(m.ok)
     for k in FLOAT_FIELDS:
         v = np.asarray(getattr(m, k))
         allowed = ~ok
         if k in HEAT:
             allowed = allowed | ~np.asarray(m.heating)
+        if k.startswith("peak_dynamic_pressure") or k == "peak_stagnation_pressure":
+            allowed = allowed | ~np.asarray(m.pressure_peaks)
         if k in ("capture_margin", "exit_apoapsis_altitude"):
             allowed = allowed | (~np.asarray(m.exit_bound) & (v == np.inf))
         bad = ~np.isfinite(v) & ~allowed

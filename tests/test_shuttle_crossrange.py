@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from reference_betts import betts_final_state, betts_heating
+from reference_betts import betts_final_state, betts_peaks
 
 import jaxentry as je
 from jaxentry.problems import shuttle_aero, shuttle_heat_rate, shuttle_max_crossrange
@@ -24,11 +24,11 @@ def test_the_problem_flies_betts_model_and_checks_its_arguments():
     np.testing.assert_allclose(float(m.final_flight_path_angle), gam, rtol=1e-7)
     np.testing.assert_allclose(float(m.time_of_flight), tf, rtol=1e-8)
     # the vehicle carries Betts' heat rate: its peak and load against his equations
-    q_peak, _, load = betts_heating(
+    ref = betts_peaks(
         np.asarray(prob.vehicle.aero.angle.values), np.asarray(prob.bank.values), knots
     )
-    np.testing.assert_allclose(float(m.peak_heat_rate), q_peak, rtol=1e-8)
-    np.testing.assert_allclose(float(m.heat_load), load, rtol=1e-8)
+    np.testing.assert_allclose(float(m.peak_heat_rate), ref["heat_rate"], rtol=1e-8)
+    np.testing.assert_allclose(float(m.heat_load), ref["heat_load"], rtol=1e-8)
     cl, cd = shuttle_aero(np.deg2rad(17.4))
     assert abs(float(cl) - (-0.20704 + 0.029244 * 17.4)) < 1e-15 and float(cd) > 0
     # Betts' heat rate at 17.4 deg, 200,000 ft, 20,000 ft/s: the polynomial times q_r

@@ -13,7 +13,7 @@ from ..core._status import CorridorStatus
 from ..models._aero import Constant
 from ..models._vehicle import Vehicle
 from ..plot import corridor_plot
-from ..studies._corridor import KINDS, LIMITS, corridor
+from ..studies._corridor import KINDS, LIMIT_TABLE, LIMITS, corridor
 from . import _checks as check
 from ._common import HelpFormatter, apply_config, note, planet, pyplot, units
 from ._flags import add_planet_flags, add_rtol_flag, add_vehicle_flags, check_shared
@@ -42,7 +42,8 @@ def register(sub) -> None:
                    help="the undershoot's limit (kind entry)")  # fmt: skip
     p.add_argument("--limit-value", type=float, nargs="+", default=None,
                    help="one or several limits (kind entry): load factor [g] (default 10), "
-                   "heat rate [W/m^2] or heat load [J/m^2] (no default)")  # fmt: skip
+                   "heat rate [W/m^2], heat load [J/m^2], dynamic or stagnation pressure "
+                   "[Pa] (no default)")  # fmt: skip
     p.add_argument("--target-apoapsis", type=float, nargs="+", default=None,
                    help="one or several exit apoapsis altitudes (kind aerocapture)")  # fmt: skip
     add_model_flags(p, bank=False)
@@ -66,7 +67,7 @@ def _check(args) -> None:
             if args.limit != "load_factor":
                 raise ValueError(
                     f"--limit {args.limit} needs --limit-value "
-                    f"({'W/m^2' if args.limit == 'heat_rate' else 'J/m^2'} in SI), > 0"
+                    f"({LIMIT_TABLE[args.limit].unit}), > 0"
                 )
             args.limit_value = [10.0]
         for x in np.atleast_1d(args.limit_value):

@@ -35,7 +35,8 @@ class Units:
         length: the user's length unit ("m", "ft"), for values shown as given.
         mass: the user's mass unit ("kg", "slug").
         altitude: ``(word, factor)``; so are ``speed``, ``speed_error``, ``downrange``,
-            ``time``, ``heat_rate``, ``heat_load``, ``energy`` and ``ballistic``.
+            ``time``, ``heat_rate``, ``heat_load``, ``energy``, ``ballistic`` and
+            ``pressure``.
     """
 
     system: str
@@ -50,6 +51,7 @@ class Units:
     heat_load: tuple[str, float]
     energy: tuple[str, float]
     ballistic: tuple[str, float]
+    pressure: tuple[str, float]
 
 
 #: SI (m, kg, s), shown as km, km/s, W/cm², kJ/cm².
@@ -66,6 +68,7 @@ SI = Units(
     heat_load=("kJ/cm²", 1e-7),
     energy=("km²/s²", 1e-6),
     ballistic=("kg/m²", 1.0),
+    pressure=("kPa", 1e-3),
 )
 
 #: ft-slug-s (the paper's units), shown as 1000 ft, ft/s, BTU/(ft²·s), BTU/ft².
@@ -82,6 +85,7 @@ FT_SLUG_S = Units(
     heat_load=("BTU/ft²", 1.0 / _FT_LBF_PER_BTU),
     energy=("ft²/s²", 1.0),
     ballistic=("slug/ft²", 1.0),
+    pressure=("lbf/ft²", 1.0),
 )
 
 _SYSTEMS = {"si": SI, "ft-slug-s": FT_SLUG_S, "ft": FT_SLUG_S, "imperial": FT_SLUG_S}
@@ -184,6 +188,11 @@ def quantity(name: str, units: Units) -> tuple[str, float]:
         "peak_heat_rate_speed": ("speed at peak heat rate", spd),
         "peak_heat_rate_time": ("time of peak heat rate", t),
         "heat_load": ("heat load", units.heat_load),
+        "peak_dynamic_pressure": ("peak dynamic pressure", units.pressure),
+        "peak_dynamic_pressure_altitude": ("altitude at peak dynamic pressure", alt),
+        "peak_dynamic_pressure_speed": ("speed at peak dynamic pressure", spd),
+        "peak_dynamic_pressure_time": ("time of peak dynamic pressure", t),
+        "peak_stagnation_pressure": ("peak stagnation pressure", units.pressure),
         "min_altitude": ("lowest altitude", alt),
         "min_altitude_speed": ("speed at the lowest altitude", spd),
         "downrange": ("downrange", units.downrange),

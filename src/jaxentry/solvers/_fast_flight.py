@@ -7,8 +7,8 @@ hook below checks the step's ends for:
 
 * the terminal events of :data:`._flight.EVENTS` (floor, exit upwards, minimum speed)
   and, for corridor work, the first apex after a periapsis;
-* the extrema (a load or heat-rate peak: ``d/dt`` crosses 0 downwards; a periapsis; an
-  apex), with diffrax's sign-change rules.
+* the extrema (a load, heat-rate or dynamic-pressure peak: ``d/dt`` crosses 0
+  downwards; a periapsis; an apex), with diffrax's sign-change rules.
 
 It keeps only the **best candidate step** of each extremum (the largest peak, the lowest
 periapsis, the highest apex after the first periapsis), ranked by the cubic Hermite
@@ -56,7 +56,7 @@ __all__ = ["fly_fast"]
 
 
 def _rates_and_slopes(t, y, f, problem: EntryProblem):
-    """(n, q) and their time derivatives along ``f`` (exact: a JVP)."""
+    """(n, q, dynamic pressure) and their time derivatives along ``f`` (exact: a JVP)."""
     return jax.jvp(lambda tt, yy: _aero_rates(tt, yy, problem), (t, y), (jnp.ones_like(t), f))
 
 
@@ -95,10 +95,11 @@ class _Best(NamedTuple):
 
 
 class _Watch(NamedTuple):
-    rates: Array  # (n, q) at the current point
+    rates: Array  # (n, q, dynamic pressure) at the current point
     slopes: Array  # their time derivatives
     load: _Best
     heat: _Best
+    pressure: _Best
     peri: _Best  # score: -r (the lowest periapsis)
     apex: _Best  # the highest apex after the first periapsis
     seen_peri: Array
@@ -112,7 +113,7 @@ def _watch0(problem, y0, f0) -> _Watch:
     none = _Best(jnp.asarray(-jnp.inf), empty_anchor(y0))
     false = jnp.asarray(False)
     zero = jnp.asarray(0)
-    return _Watch(rates, slopes, none, none, none, none, false, zero, (false, zero), false)
+    return _Watch(rates, slopes, none, none, none, none, none, false, zero, (false, zero), false)
 
 
 def fly_fast(
@@ -154,6 +155,7 @@ def fly_fast(
         # diffrax's sign-change rules (downwards: > 0 then <= 0; upwards: <= 0 then > 0)
         load_pk = (w.slopes[0] > 0) & (slopes1[0] <= 0)
         heat_pk = (w.slopes[1] > 0) & (slopes1[1] <= 0)
+        pressure_pk = (w.slopes[2] > 0) & (slopes1[2] <= 0)
         peri = (g0 <= 0) & (g1 > 0)
         apex = (g0 > 0) & (g1 <= 0)
         h = step.h
@@ -166,6 +168,11 @@ def fly_fast(
         heat = w.heat.offer(
             heat_pk,
             _hermite_extremum(w.rates[1], w.slopes[1], rates1[1], slopes1[1], h),
+            step,
+        )
+        pressure = w.pressure.offer(
+            pressure_pk,
+            _hermite_extremum(w.rates[2], w.slopes[2], rates1[2], slopes1[2], h),
             step,
         )
         peri_b = w.peri.offer(peri, _hermite_extremum(-ya[0], -fa[0], -y1[0], -f1[0], h), step)
@@ -184,6 +191,7 @@ def fly_fast(
             slopes1,
             load,
             heat,
+            pressure,
             peri_b,
             apex_b,
             seen,
@@ -268,7 +276,7 @@ def fly_fast(
     rates_end = _aero_rates(t_end, y_end, problem)
 
     def peak(i):
-        has, val, t, y = rate_root(w.load if i == 0 else w.heat, i)
+        has, val, t, y = rate_root((w.load, w.heat, w.pressure)[i], i)
         cands = [(rates0[i], 0.0, y0, True), (val, t, y, has), (rates_end[i], t_end, y_end, good)]
         best = jnp.stack([rates0[i], 0.0, y0[0], y0[1]])
         for v, tt, yy, use in cands[1:]:
@@ -292,13 +300,24 @@ def fly_fast(
     acc = _Acc(
         load=peak(0),
         heat=peak(1),
+        pressure=peak(2),
         rmin=rmin,
         apex_max=apex_max,
         seen_peri=seen_peri,
         n_apex=n_apex,
     )
     return _assemble(
-        problem, ok, t_end, y_end, status, acc, jnp.asarray(True), r_interface, w.stop, model
+        problem,
+        ok,
+        t_end,
+        y_end,
+        status,
+        acc,
+        jnp.asarray(True),
+        r_interface,
+        w.stop,
+        model,
+        pressure_peaks=True,
     )
 
 

@@ -28,7 +28,11 @@ from jaxtyping import Array, ArrayLike, Bool
 
 from ..core._status import NORMAL_END, RUNNING, Outcome, Status
 from ..core._validity import finite_leaves, holds
-from ..equations._formulas import aero_acceleration, keplerian_apsides
+from ..equations._formulas import (
+    STAGNATION_PRESSURE_COEFFICIENT,
+    aero_acceleration,
+    keplerian_apsides,
+)
 from ..equations._problem import EntryProblem
 from ._events import EXIT, FLOOR, MIN_SPEED, VERTICAL, EventSpec, EventTable, exit_level
 from ._limits import ResolvedLimits
@@ -54,12 +58,13 @@ class _Args(eqx.Module):
 
 
 def _aero_rates(t, y, problem: EntryProblem):
-    """Dimensionless (aerodynamic acceleration, heating integrand) at (t, y)."""
+    """Dimensionless (aerodynamic acceleration, heating integrand, dynamic pressure) at
+    (t, y)."""
     r, v, gamma = y[0], y[1], y[2]
     rho = problem.rho(r)
     cl, cd = problem.coefficients(v, rho, r, t, gamma)
     heat = problem.heating_integrand(v, rho, r, t, gamma)
-    return jnp.stack([aero_acceleration(rho, v, cl, cd), heat])
+    return jnp.stack([aero_acceleration(rho, v, cl, cd), heat, 0.5 * rho * v**2])
 
 
 def _rates_dot(t, y, args: _Args):
@@ -122,6 +127,7 @@ class _Acc(eqx.Module):
 
     load: Array  # (value, t, r, v)
     heat: Array
+    pressure: Array  # the dynamic pressure's (the fast kernel only; NaN on this path)
     rmin: Array  # (r, v)
     apex_max: Array  # highest apex after the first periapsis (-inf if none)
     seen_peri: Array
@@ -146,7 +152,7 @@ def _update(acc: _Acc, t, y, problem, mask: dict | None, running):
     # climbing means a periapsis has passed (entry is descending); robust even when the
     # periapsis event shared a step with an earlier-listed event
     seen_peri = acc.seen_peri | (running & (peri | (y[2] > 0)))
-    return _Acc(load, heat, rmin, apex_max, seen_peri, n_apex)
+    return _Acc(load, heat, acc.pressure, rmin, apex_max, seen_peri, n_apex)
 
 
 @eqx.filter_jit
@@ -215,6 +221,7 @@ def fly_diffrax(
     acc0 = _Acc(
         load=jnp.stack([rates0[0], 0.0, y0[0], y0[1]]),
         heat=jnp.stack([rates0[1], 0.0, y0[0], y0[1]]),
+        pressure=jnp.full((4,), jnp.nan),  # no pressure-peak event on this path
         rmin=jnp.stack([y0[0], y0[1]]),
         apex_max=jnp.asarray(-jnp.inf),
         seen_peri=leaves,
@@ -259,9 +266,20 @@ def fly_diffrax(
 
 
 def _assemble(
-    problem, ok, t_end, y_end, status, acc: _Acc, complete, r_interface, stopped, model=None
+    problem,
+    ok,
+    t_end,
+    y_end,
+    status,
+    acc: _Acc,
+    complete,
+    r_interface,
+    stopped,
+    model=None,
+    pressure_peaks: bool = False,
 ) -> Metrics:
-    """The flight's end and accumulators, in the user's units."""
+    """The flight's end and accumulators, in the user's units (``pressure_peaks``: the
+    flight found the dynamic-pressure peak, which the fast kernel does)."""
     model = Planar() if model is None else model
     planet, vehicle = problem.planet, problem.vehicle
     normal = jnp.isin(status, jnp.asarray(NORMAL_END)) & ok
@@ -278,6 +296,9 @@ def _assemble(
     # the dimensionless heating integrand -> the heat rate (NaN without heating)
     q_scale = problem.heat_rate_scale
     qpk = dim(acc.heat[0], lambda w: q_scale * w)
+    # the dimensionless dynamic pressure rho v^2 / 2 -> [pressure]
+    p_scale = problem.density_scale * problem.speed_scale**2
+    p_dyn = dim(acc.pressure[0], lambda x: p_scale * x)
     heat_load = dim(y_end[model.heat_index], lambda w: q_scale * problem.time_scale * w)
     h_end, v_end, g_end = h(y_end[0]), vs(y_end[1]), y_end[2]
     # the exit orbit is inertial: over a rotating planet the planet's motion is added
@@ -322,6 +343,11 @@ def _assemble(
         peak_heat_rate_speed=dim(acc.heat[3], vs),
         peak_heat_rate_time=dim(acc.heat[1], ts),
         heat_load=heat_load,
+        peak_dynamic_pressure=p_dyn,
+        peak_dynamic_pressure_altitude=dim(acc.pressure[2], h),
+        peak_dynamic_pressure_speed=dim(acc.pressure[3], vs),
+        peak_dynamic_pressure_time=dim(acc.pressure[1], ts),
+        peak_stagnation_pressure=STAGNATION_PRESSURE_COEFFICIENT * p_dyn,
         min_altitude=dim(acc.rmin[0], h),
         min_altitude_speed=dim(acc.rmin[1], vs),
         **{k: dim(x, lambda z: z) for k, x in lateral.items()},
@@ -335,5 +361,6 @@ def _assemble(
         exit_periapsis_altitude=dim(peri_alt, lambda x: x),
         exit_energy=dim(energy, lambda x: x),
         heating=jnp.broadcast_to(jnp.asarray(heating), jnp.shape(status)),
+        pressure_peaks=jnp.broadcast_to(normal & pressure_peaks, jnp.shape(status)),
         exit_bound=normal & bound,
     )

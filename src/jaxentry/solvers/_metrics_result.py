@@ -9,7 +9,27 @@ from jaxtyping import Array, Bool, Float, Int
 from ..core._display import result_repr, table_columns, to_pandas
 from ..core._status import NORMAL_END, Outcome, Status, outcome_message, status_message
 
-__all__ = ["Metrics", "Metrics3D"]
+__all__ = ["Metrics", "Metrics3D", "PRESSURE_FIELDS", "check_pressure_outputs"]
+
+#: The fields only the fast kernel computes (NaN on the diffrax path, ``pressure_peaks``).
+PRESSURE_FIELDS = (
+    "peak_dynamic_pressure",
+    "peak_dynamic_pressure_altitude",
+    "peak_dynamic_pressure_speed",
+    "peak_dynamic_pressure_time",
+    "peak_stagnation_pressure",
+)
+
+
+def check_pressure_outputs(names, use_fast_kernel: bool, argument: str) -> None:
+    """Raise ``ValueError`` (naming ``argument``) if ``names`` ask for a pressure output
+    of a flight that runs on the diffrax path, which has none (before compiling)."""
+    asked = [n for n in names if n in PRESSURE_FIELDS]
+    if asked and not use_fast_kernel:
+        raise ValueError(
+            f"{argument} {asked} needs the fast kernel (options=SolverOptions(kernel='fast') "
+            "or kernel='auto'): the diffrax path finds no pressure peaks"
+        )
 
 
 class Metrics(eqx.Module):
@@ -40,6 +60,16 @@ class Metrics(eqx.Module):
             speed and time. NaN if the vehicle has neither ``nose_radius`` nor ``heating``.
         heat_load: time integral of the heat rate over the flight [energy/area, J/m^2 in
             SI]. NaN without heating, as above.
+        peak_dynamic_pressure: largest free-stream dynamic pressure rho V^2 / 2
+            [pressure: Pa in SI, lbf/ft^2 in ft-slug-s], with its altitude, speed and time
+            (a root-found extremum, as the other peaks).
+        peak_stagnation_pressure: the stagnation-point pressure there, C_p,max times the
+            peak dynamic pressure with C_p,max = 1.8394 (the hypersonic-limit Rayleigh
+            pitot pressure for gamma = 1.4, :func:`jaxentry.stagnation_pressure`'s
+            default) [pressure]; for another gamma, scale ``peak_dynamic_pressure``.
+            Both found by the fast kernel only (``SolverOptions(kernel="fast")`` or
+            ``"auto"``): the diffrax path, whose extrema are segment-ending events, has no
+            pressure event, and gives NaN with ``pressure_peaks`` False.
         min_altitude: lowest altitude of the flight [length], and ``min_altitude_speed``.
         downrange: surface arc length flown [length]; ``time_of_flight`` [time].
         final_altitude, final_speed, final_flight_path_angle: the state at the end.
@@ -56,12 +86,15 @@ class Metrics(eqx.Module):
             for an exit (aerocapture), NaN for a failed solve.
         exit_energy: specific orbital energy of the final state [length^2/time^2].
         heating: True where the heat outputs are defined (the vehicle has a nose radius
-            and the solve ended normally). Without a nose radius the five heat outputs
-            are NaN and ``heating`` is False: flagged, never a bare NaN.
+            or a heating model, and the solve ended normally). Without either the five
+            heat outputs are NaN and ``heating`` is False: flagged, never a bare NaN.
         exit_bound: True where the final state's Keplerian orbit is bound (energy < 0).
             Where it is False and the status is normal, ``exit_apoapsis_altitude`` and
-            ``capture_margin`` are ``+inf`` (no apoapsis): the only non-finite values
-            a normal status carries, and flagged by this field.
+            ``capture_margin`` are ``+inf`` (no apoapsis): non-finite values a normal
+            status carries, flagged by this field.
+        pressure_peaks: True where the five pressure outputs are defined (the fast
+            kernel, a normal end). On the diffrax path they are NaN and this is False:
+            flagged, never a bare NaN.
 
     A normal status (``ok``) means every other float output is finite.
     """
@@ -78,6 +111,11 @@ class Metrics(eqx.Module):
     peak_heat_rate_speed: Float[Array, "*batch"]
     peak_heat_rate_time: Float[Array, "*batch"]
     heat_load: Float[Array, "*batch"]
+    peak_dynamic_pressure: Float[Array, "*batch"]
+    peak_dynamic_pressure_altitude: Float[Array, "*batch"]
+    peak_dynamic_pressure_speed: Float[Array, "*batch"]
+    peak_dynamic_pressure_time: Float[Array, "*batch"]
+    peak_stagnation_pressure: Float[Array, "*batch"]
     min_altitude: Float[Array, "*batch"]
     min_altitude_speed: Float[Array, "*batch"]
     downrange: Float[Array, "*batch"]
@@ -92,6 +130,7 @@ class Metrics(eqx.Module):
     exit_energy: Float[Array, "*batch"]
     heating: Bool[Array, "*batch"]
     exit_bound: Bool[Array, "*batch"]
+    pressure_peaks: Bool[Array, "*batch"]
 
     @property
     def ok(self) -> Bool[Array, "*batch"]:

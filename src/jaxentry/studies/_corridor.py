@@ -97,7 +97,7 @@ from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._flight import fly
 from ..solvers._limits import Limits, resolve_limits
-from ..solvers._metrics_result import Metrics
+from ..solvers._metrics_result import Metrics, check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
 from ._padding import pad_rows, padded_length
@@ -144,6 +144,14 @@ def _heat_load(m: Metrics) -> Array:
     return m.heat_load
 
 
+def _peak_dynamic_pressure(m: Metrics) -> Array:
+    return m.peak_dynamic_pressure
+
+
+def _peak_stagnation_pressure(m: Metrics) -> Array:
+    return m.peak_stagnation_pressure
+
+
 #: The built-in limits, by name (``corridor(limit="load_factor")`` and the CLI's --limit).
 LIMIT_TABLE = {
     c.name: c
@@ -151,9 +159,16 @@ LIMIT_TABLE = {
         CorridorLimit("load_factor", _peak_load, True, False, "Earth g"),
         CorridorLimit("heat_rate", _peak_heat_rate, True, True, "W/m^2 in SI"),
         CorridorLimit("heat_load", _heat_load, False, True, "J/m^2 in SI"),
+        CorridorLimit("dynamic_pressure", _peak_dynamic_pressure, True, False, "Pa in SI"),
+        CorridorLimit("stagnation_pressure", _peak_stagnation_pressure, True, False, "Pa in SI"),
     )
 }
 LIMITS = tuple(LIMIT_TABLE)
+#: the built-in limits on a pressure peak (the fast kernel's), with their Metrics field
+_PRESSURE_LIMITS = {
+    "dynamic_pressure": "peak_dynamic_pressure",
+    "stagnation_pressure": "peak_stagnation_pressure",
+}
 
 
 class Corridor(eqx.Module):
@@ -361,9 +376,9 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     # the residual's derivative on the diffrax path: the fast kernel's reverse mode gives
     # non-finite derivatives for some leaves of a capture margin stopped at an apex
     # (open work); at the bound the two paths agree to ~1e-9
-    spec_d = _Spec(
-        spec.limit, spec.options.replace(kernel="diffrax"), spec.scan_points, spec.n_iter
-    )
+    # (a pressure limit stays on the fast kernel: the diffrax path has no pressure peaks)
+    kernel = "fast" if spec.limit.name in _PRESSURE_LIMITS else "diffrax"
+    spec_d = _Spec(spec.limit, spec.options.replace(kernel=kernel), spec.scan_points, spec.n_iter)
 
     def f(gb):
         return _residual(gb[0], gb[1], spec_d)[0]
@@ -558,8 +573,10 @@ def corridor(
         kind: ``"entry"`` (overshoot = shallowest captured entry, undershoot = the limit's
             bound) or ``"aerocapture"`` (both bounds reach ``target_apoapsis``).
         limit, limit_value: for ``kind="entry"``: ``"load_factor"`` [Earth g],
-            ``"heat_rate"`` [W/m^2 in SI] or ``"heat_load"`` [J/m^2 in SI] and its limit.
-            (Heat limits need ``vehicle.nose_radius``. Heat load usually falls as the entry
+            ``"heat_rate"`` [W/m^2 in SI], ``"heat_load"`` [J/m^2 in SI],
+            ``"dynamic_pressure"`` or ``"stagnation_pressure"`` (peaks, [Pa in SI]) and its
+            limit. (Heat limits need ``vehicle.nose_radius`` or a ``vehicle.heating``
+            model. Heat load usually falls as the entry
             steepens; its bound then limits from the shallow side.) Or a
             :class:`CorridorLimit`: any metric of the flight with its direction.
         target_apoapsis: for ``kind="aerocapture"``, the exit orbit's apoapsis altitude
@@ -636,6 +653,9 @@ def corridor(
     check_positive("entry_speed", entry_speed, unit="(length/time)")
     check_range("entry_altitude", entry_altitude, 0.0, np.inf, lo_open=True)
     options = resolve_options(options, option_kwargs, "corridor")
+    if kind == "entry":
+        asked = [_PRESSURE_LIMITS[limit.name]] if limit.name in _PRESSURE_LIMITS else []
+        check_pressure_outputs(asked, options.use_fast_kernel, "limit")
     lim = resolve_limits(
         limits,
         dict(floor_altitude=floor_altitude, min_speed=min_speed, max_time=max_time),

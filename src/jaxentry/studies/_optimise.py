@@ -37,6 +37,7 @@ from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import metrics
+from ..solvers._metrics_result import check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ._free_parameters import FreeParameters
 from ._sensitivity import LATERAL_OUTPUTS, METRIC_OUTPUTS
@@ -49,6 +50,7 @@ __all__ = [
     "final_speed_window",
     "max_load_factor",
     "max_heat_rate",
+    "max_dynamic_pressure",
     "no_skip_out",
 ]
 
@@ -103,6 +105,11 @@ def final_speed_window(low: float, high: float) -> list[Constraint]:
 def max_load_factor(limit: float) -> Constraint:
     """peak load factor <= limit [g]."""
     return Constraint("peak_load_factor <= limit", "peak_load_factor", limit)
+
+
+def max_dynamic_pressure(limit: float) -> Constraint:
+    """peak dynamic pressure rho V^2 / 2 <= limit [pressure: Pa in SI]."""
+    return Constraint("peak_dynamic_pressure <= limit", "peak_dynamic_pressure", limit)
 
 
 def max_heat_rate(limit: float) -> Constraint:
@@ -185,6 +192,7 @@ def optimise_program(
             ``"heat_load"``, ``"downrange"``...); ``maximise=True`` maximises it.
         constraints: :class:`Constraint` s (see :func:`final_altitude_window`,
             :func:`final_speed_window`, :func:`max_load_factor`, :func:`max_heat_rate`,
+            :func:`max_dynamic_pressure`,
             :func:`no_skip_out`).
         parameters: ``where``-function from ``vehicle.aero`` to the leaves to optimise
             (default :func:`jaxentry.programs.default_parameters`; with a ``bank``
@@ -252,6 +260,8 @@ def optimise_program(
     if x0.size == 0:
         raise ValueError("nothing to optimise: parameters and bank_parameters select no leaves")
     opts = resolve_options(options, {}, "optimise_program")
+    check_pressure_outputs([objective], opts.use_fast_kernel, "objective")
+    check_pressure_outputs([c.metric for c in constraints], opts.use_fast_kernel, "constraints")
     opts_fwd = opts.replace(adjoint=diffrax.ForwardMode())
     lim = resolve_limits(
         limits,

@@ -44,7 +44,7 @@ from ..models._vehicle import Vehicle
 from ..solvers._exact import solve_exact
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import Metrics, metrics
-from ..solvers._metrics_result import Metrics3D
+from ..solvers._metrics_result import Metrics3D, check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ._stragglers import BUDGET_STATUSES
 
@@ -197,6 +197,7 @@ def _make_outputs(names, limits: Limits, options: SolverOptions, forward: bool) 
             at.append((m.group(1), len(alts) - 1))
         elif n in METRIC_OUTPUTS:
             metric_names.append(n)
+            check_pressure_outputs([n], options.use_fast_kernel, "outputs")
         else:
             raise ValueError(
                 f"output {n!r} must be one of {METRIC_OUTPUTS} or 'speed@H' / 'angle@H' "
