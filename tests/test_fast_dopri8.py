@@ -16,6 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from central_differences import central
 from reference import scipy_entry
 
 import jaxentry as je
@@ -156,11 +157,7 @@ def _loss(p, adjoint):
 @pytest.mark.slow
 def test_dopri8_gradients_match_central_differences():
     p = jnp.array([np.deg2rad(-4.0), 0.3])
-    cols = []
-    for i in range(2):
-        e = jnp.zeros_like(p).at[i].set(1e-6)
-        cols.append((_loss(p + e, None) - _loss(p - e, None)) / 2e-6)
-    fd = jnp.stack(cols, axis=1)
+    fd = central(lambda q: _loss(q, None), p, [1e-6, 1e-6])
     rev = jax.jacrev(lambda q: _loss(q, None))(p)
     fwd = jax.jacfwd(lambda q: _loss(q, diffrax.ForwardMode()))(p)
     scale = np.abs(np.asarray(fd)).max(axis=1, keepdims=True)

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 import pytest
+from central_differences import central
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -281,18 +282,10 @@ def _metric_loss(p, adjoint):
     )
 
 
-def _central(f, p, steps):
-    cols = []
-    for i, s in enumerate(steps):
-        e = jnp.zeros_like(p).at[i].set(s)
-        cols.append((f(p + e) - f(p - e)) / (2 * s))
-    return jnp.stack(cols, axis=1)
-
-
 @pytest.mark.extended
 def test_metrics_gradients_of_the_fast_path_match_central_differences():
     p = jnp.array([np.deg2rad(-4.0), 0.3])
-    fd = _central(lambda q: _metric_loss(q, None), p, [1e-6, 1e-6])
+    fd = central(lambda q: _metric_loss(q, None), p, [1e-6, 1e-6])
     # reverse mode only: the fast kernel's forward mode is checked on solve_exact below
     # (the same loop and crossing derivatives), which saves a minute of compilation
     rev = jax.jacrev(lambda q: _metric_loss(q, None))(p)
@@ -313,7 +306,7 @@ def _exact_loss(p, adjoint):
 @pytest.mark.slow
 def test_solve_exact_gradients_of_the_fast_path_match_central_differences():
     p = jnp.array([np.deg2rad(-4.0), 0.3])
-    fd = _central(lambda q: _exact_loss(q, None), p, [1e-6, 1e-6])
+    fd = central(lambda q: _exact_loss(q, None), p, [1e-6, 1e-6])
     rev = jax.jacrev(lambda q: _exact_loss(q, None))(p)
     fwd = jax.jacfwd(lambda q: _exact_loss(q, diffrax.ForwardMode()))(p)
     scale = np.abs(np.asarray(fd)).max(axis=1, keepdims=True)

@@ -216,13 +216,18 @@ DOPRI8 = _dopri8()
 _BY_STAGES = {t.stages: t for t in (TSIT5, DOPRI8)}
 
 
+#: The diffrax solvers the kernel runs, with their tableaus (the one list of them:
+#: ``SolverOptions`` reads its keys).
+TABLEAUS = {diffrax.Tsit5: TSIT5, diffrax.Dopri8: DOPRI8}
+
+
 def tableau_for(solver) -> Tableau:
     """The kernel's tableau of a diffrax solver (``Tsit5`` or ``Dopri8``)."""
-    by_name = {"Tsit5": TSIT5, "Dopri8": DOPRI8}
-    name = type(solver).__name__
-    if name not in by_name:
-        raise ValueError(f"the fast kernel runs Tsit5 or Dopri8; got solver={name}")
-    return by_name[name]
+    if type(solver) not in TABLEAUS:
+        raise ValueError(
+            f"the fast kernel runs Tsit5 or Dopri8; got solver={type(solver).__name__}"
+        )
+    return TABLEAUS[type(solver)]
 
 
 def tableau_of(k: Array) -> Tableau:

@@ -19,12 +19,13 @@ import jax.numpy as jnp
 import optimistix as optx
 
 from ..equations._dynamics import check_equations
+from ._kernel import TABLEAUS
 from ._rootfind import SummedEvents, event_root_finder
 
 __all__ = ["SolverOptions", "resolve_options", "DEFAULT_ADJOINT", "OPTION_NAMES", "KERNELS"]
 
 #: The diffrax solvers whose tableaus the fast kernel runs.
-FAST_SOLVERS = (diffrax.Tsit5, diffrax.Dopri8)
+FAST_SOLVERS = tuple(TABLEAUS)
 
 #: The integrators of ``SolverOptions.kernel``.
 KERNELS = ("auto", "fast", "diffrax")
