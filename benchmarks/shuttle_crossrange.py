@@ -4,7 +4,10 @@
 The problem of :func:`jaxentry.problems.shuttle_max_crossrange` (both controls
 piecewise-linear in speed, the final time free, the terminal speed and flight-path angle
 as equality constraints), solved at 12 and 20 knots per control from Betts' initial guess,
-against Betts' published optimum (final latitude 34.1412 deg at 2,008.59 s). Each optimum's
+against Betts' published optimum (final latitude 34.1412 deg at 2,008.59 s); then his
+heat-limited problem (peak leading-edge heat rate <= 70 BTU/ft^2/s; 30.6255 deg at
+2,198.67 s) at 20 knots, which ``optimise_program`` does not solve yet (the run records
+where it ends). Each optimum's
 controls are then flown again through Betts' equations as printed, written with scipy's
 ``solve_ivp`` (DOP853, rtol 1e-12) in ``tests/reference_betts.py``: an independent check
 that jaxentry's 3-DOF model over a non-rotating planet is Betts' model.
@@ -28,8 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from reference_betts import betts_final_state  # noqa: E402
 
 
-def run(knots: int) -> dict:
-    prob = shuttle_max_crossrange(knots)
+def run(knots: int, heat_limit: float | None = None) -> dict:
+    prob = shuttle_max_crossrange(knots, heat_limit=heat_limit)
     t0 = time.perf_counter()
     opt = prob.solve()
     wall = time.perf_counter() - t0
@@ -41,11 +44,14 @@ def run(knots: int) -> dict:
         np.asarray(opt.vehicle.aero.angle.values), np.asarray(opt.bank.values), speeds
     )
     lat_deg = float(np.rad2deg(opt.objective))
+    published = float(np.rad2deg(prob.published))
     out = {
         "knots_per_control": knots,
+        "heat_limit_btu_ft2_s": heat_limit,
+        "peak_heat_rate_btu_ft2_s": float(m.peak_heat_rate),
         "final_latitude_deg": lat_deg,
-        "published_deg": 34.1412,
-        "relative_error": abs(lat_deg - 34.1412) / 34.1412,
+        "published_deg": published,
+        "relative_error": abs(lat_deg - published) / published,
         "time_of_flight_s": float(m.time_of_flight),
         "published_time_s": prob.published_time,
         "final_speed_fps": float(m.final_speed),
@@ -71,7 +77,8 @@ def run(knots: int) -> dict:
 
 
 def main() -> None:
-    write("shuttle_crossrange", {"runs": [run(12), run(20)]})
+    # the heat-limited problem (Betts: 30.6255 deg): recorded whether solved or not
+    write("shuttle_crossrange", {"runs": [run(12), run(20), run(20, heat_limit=70.0)]})
 
 
 if __name__ == "__main__":
