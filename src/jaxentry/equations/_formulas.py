@@ -124,12 +124,6 @@ def _pitot_pressure_coefficient(gamma):
     return 4.0 / (gamma + 1.0) * jnp.exp(0.25 * (gamma - 1.0) * ratio)
 
 
-#: ``C_p,max`` for ``gamma = 1.4``, 4/(g+1) [(g+1)^2/(4g)]^(g/(g-1)) = 1.8394: the
-#: metrics' peak stagnation pressure is this times their peak dynamic pressure (the
-#: default of :func:`stagnation_pressure`).
-STAGNATION_PRESSURE_COEFFICIENT = 4.0 / 2.4 * (2.4**2 / 5.6) ** (1.4 / 0.4)
-
-
 def stagnation_pressure(
     density: Float[ArrayLike, "*b"],
     speed: Float[ArrayLike, "*b"],

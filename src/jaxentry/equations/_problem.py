@@ -19,6 +19,7 @@ from ..models._planet import Planet
 from ..models._state import EntryState
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
+from ._formulas import heating_integrand
 
 __all__ = ["EntryProblem"]
 
@@ -191,7 +192,7 @@ class EntryProblem(eqx.Module):
         :attr:`heat_integrand_unit`."""
         heating = self.vehicle.heating
         if heating is None:
-            return jnp.sqrt(rho) * v**3
+            return heating_integrand(rho, v)
         q = heating(self.condition(v, rho, r, t, gamma), self.vehicle)
         return jnp.asarray(q) / self.heat_integrand_unit
 

@@ -29,7 +29,7 @@ from jaxtyping import Array, ArrayLike, Bool
 from ..core._status import NORMAL_END, RUNNING, Outcome, Status
 from ..core._validity import finite_leaves, holds
 from ..equations._formulas import (
-    STAGNATION_PRESSURE_COEFFICIENT,
+    _pitot_pressure_coefficient,
     aero_acceleration,
     keplerian_apsides,
 )
@@ -347,7 +347,8 @@ def _assemble(
         peak_dynamic_pressure_altitude=dim(acc.pressure[2], h),
         peak_dynamic_pressure_speed=dim(acc.pressure[3], vs),
         peak_dynamic_pressure_time=dim(acc.pressure[1], ts),
-        peak_stagnation_pressure=STAGNATION_PRESSURE_COEFFICIENT * p_dyn,
+        # C_p,max of gamma = 1.4, stagnation_pressure's default
+        peak_stagnation_pressure=_pitot_pressure_coefficient(1.4) * p_dyn,
         min_altitude=dim(acc.rmin[0], h),
         min_altitude_speed=dim(acc.rmin[1], vs),
         **{k: dim(x, lambda z: z) for k, x in lateral.items()},
