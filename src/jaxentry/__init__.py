@@ -75,6 +75,7 @@ from .studies._optimise import (
     no_skip_out,
     optimise_program,
 )
+from .studies._path_constraints import PathConstraint, heat_rate_path
 from .studies._reference import TrackingReference, tracking_reference
 from .studies._sensitivity import (
     LinearCovariance,
@@ -131,6 +132,8 @@ __all__ = [
     "final_altitude_window",
     "final_speed_window",
     "max_heat_rate",
+    "PathConstraint",
+    "heat_rate_path",
     "max_dynamic_pressure",
     "max_load_factor",
     "no_skip_out",

@@ -80,7 +80,9 @@ class OptimalEntryProblem(NamedTuple):
 
     ``solve(**kwargs)`` runs it (keywords go to ``optimise_program``); ``published`` is
     the reference optimum of the objective (in the objective's units) and
-    ``published_time`` its final time [time], both from ``source``.
+    ``published_time`` its final time [time], both from ``source``. ``exit_altitude``
+    [length]: where a climbing flight counts as skipped out (``None``: the entry
+    altitude), set above the entry where the optimum may climb back above it.
     """
 
     planet: Planet
@@ -95,9 +97,11 @@ class OptimalEntryProblem(NamedTuple):
     published: float
     published_time: float
     source: str
+    exit_altitude: float | None = None
 
     def solve(self, **kwargs) -> OptimiseResult:
         """:func:`jaxentry.optimise_program` on this problem."""
+        kwargs.setdefault("exit_altitude", self.exit_altitude)
         return optimise_program(
             self.planet,
             self.vehicle,

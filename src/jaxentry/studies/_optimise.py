@@ -30,16 +30,19 @@ import optimistix as optx
 from jax.flatten_util import ravel_pytree
 from jaxtyping import Array, ArrayLike, Float, PyTree
 
+from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._programs import AbstractSchedule, ConstantSchedule, default_parameters
 from ..models._state import EntryState
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
+from ..solvers._exact import solve_exact
 from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics import metrics
 from ..solvers._metrics_result import check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ._free_parameters import FreeParameters
+from ._path_constraints import PathConstraint, path_quantity
 from ._sensitivity import LATERAL_OUTPUTS, METRIC_OUTPUTS
 
 __all__ = [
@@ -132,12 +135,14 @@ class OptimiseResult:
         vehicle: the vehicle with the optimised program; ``parameters``: its leaves.
         objective: the objective metric's value at the optimum (its own units; for
             ``maximise=True`` the metric itself, not its negative).
-        constraints: one dict per constraint: name, metric, value, limit, holds (within
+        constraints: one dict per constraint: name, metric (a path constraint's
+            quantity), value (a path constraint's at its worst node), limit, holds (within
             ``constraint_tol`` of the normalised limit), violation (normalised, >= 0).
         feasible: every constraint holds.
         converged: the outer loop met its tolerances before ``max_outer``.
         history: objective value after each outer iteration.
-        multipliers: final Lagrange multipliers (normalised constraints).
+        multipliers: final Lagrange multipliers (normalised constraints; one per node of
+            a path constraint, in the order of ``constraints``).
         gradient_norm: norm of the scaled Lagrangian gradient at the end (stationarity).
         kkt_residual: the KKT residual at the end (see ``kkt_tol``).
         message: why it stopped.
@@ -165,7 +170,7 @@ def optimise_program(
     *,
     objective: str = "peak_load_factor",
     maximise: bool = False,
-    constraints: Sequence[Constraint] = (),
+    constraints: Sequence[Constraint | PathConstraint] = (),
     parameters: Callable[[Any], PyTree] | None = None,
     bank: AbstractSchedule | Float[ArrayLike, ""] | None = None,
     bank_parameters: Callable[[Any], PyTree] | None = None,
@@ -190,10 +195,14 @@ def optimise_program(
     Arguments:
         objective: a :class:`jaxentry.Metrics` float field (``"peak_load_factor"``,
             ``"heat_load"``, ``"downrange"``...); ``maximise=True`` maximises it.
-        constraints: :class:`Constraint` s (see :func:`final_altitude_window`,
+        constraints: :class:`Constraint` s on metrics (see :func:`final_altitude_window`,
             :func:`final_speed_window`, :func:`max_load_factor`, :func:`max_heat_rate`,
-            :func:`max_dynamic_pressure`,
-            :func:`no_skip_out`).
+            :func:`max_dynamic_pressure`, :func:`no_skip_out`) and
+            :class:`~jaxentry.PathConstraint` s (a limit on the heat rate, load
+            factor or dynamic pressure at sample times, e.g.
+            :func:`~jaxentry.heat_rate_path`: the form for a limit the optimum
+            rides along an arc; each node is one constraint, the states there come from a
+            second solve, :func:`jaxentry.solve_exact` with ``times=``).
         parameters: ``where``-function from ``vehicle.aero`` to the leaves to optimise
             (default :func:`jaxentry.programs.default_parameters`; with a ``bank``
             program the default is to keep the aerodynamics fixed); bound them with the
@@ -237,8 +246,15 @@ def optimise_program(
     if not penalty > 0:
         raise ValueError(f"penalty must be > 0; got {penalty}")
     cons = tuple(constraints)
+    for c in cons:
+        if not isinstance(c, (Constraint, PathConstraint)):
+            raise TypeError(
+                f"constraints must be Constraint or PathConstraint objects; got {type(c).__name__}"
+            )
+    metric_cons = [c for c in cons if isinstance(c, Constraint)]
+    paths = [c for c in cons if isinstance(c, PathConstraint)]
     if not isinstance(entry, EntryState3D):
-        lateral = [m for m in (objective, *(c.metric for c in cons)) if m in LATERAL_OUTPUTS]
+        lateral = [m for m in (objective, *(c.metric for c in metric_cons)) if m in LATERAL_OUTPUTS]
         if lateral:
             raise ValueError(
                 f"{lateral[0]!r} is a metric of the 3-DOF model: give an EntryState3D entry "
@@ -261,7 +277,9 @@ def optimise_program(
         raise ValueError("nothing to optimise: parameters and bank_parameters select no leaves")
     opts = resolve_options(options, {}, "optimise_program")
     check_pressure_outputs([objective], opts.use_fast_kernel, "objective")
-    check_pressure_outputs([c.metric for c in constraints], opts.use_fast_kernel, "constraints")
+    check_pressure_outputs([c.metric for c in metric_cons], opts.use_fast_kernel, "constraints")
+    if any(c.quantity == "heat_rate" for c in paths) and not vehicle.has_heating:
+        raise ValueError("a heat_rate path constraint needs vehicle.nose_radius or vehicle.heating")
     opts_fwd = opts.replace(adjoint=diffrax.ForwardMode())
     lim = resolve_limits(
         limits,
@@ -277,15 +295,32 @@ def optimise_program(
         """The vehicle and bank program with the parameters ``x``."""
         return programs.rebuilt(vehicle, bank, unravel(x))
 
+    # the path constraints' nodes: one solve at the union of their times
+    nodes = np.unique(np.concatenate([np.asarray(c.times) for c in paths])) if paths else None
+    node_index = [np.searchsorted(nodes, c.times) if paths else None for c in paths]
+    rows_of = [1 if isinstance(c, Constraint) else len(c.times) for c in cons]
+
     def values(x, o):
         v, b = rebuilt(x)
         m = metrics(planet, v, entry, bank=b, options=o, limits=lim)
-        g = jnp.stack([c.g(m) for c in cons]) if cons else jnp.zeros(0)
-        return jnp.concatenate([jnp.atleast_1d(getattr(m, objective)), g])
+        parts = [jnp.atleast_1d(getattr(m, objective))]
+        if paths:
+            traj = solve_exact(planet, v, entry, bank=b, times=nodes, options=o, limits=lim)
+            problem = EntryProblem(planet, v, entry)
+            quantity = {q: path_quantity(problem, traj, q) for q in {c.quantity for c in paths}}
+        k = 0
+        for c in cons:
+            if isinstance(c, Constraint):
+                parts.append(jnp.atleast_1d(c.g(m)))
+            else:
+                i = node_index[k]
+                parts.append(c.g(quantity[c.quantity][i], traj.reached[i]))
+                k += 1
+        return jnp.concatenate(parts)
 
     inner = _inner_solver(values, opts_fwd, sign, method, max_inner, gtol)
     x0 = np.asarray(x0)
-    n_par, n_val = x0.size, 1 + len(cons)
+    n_par, n_val = x0.size, 1 + sum(rows_of)
 
     def solve(z, lam, mu, scale, f_scale, max_iterations):
         out = inner(
@@ -306,7 +341,7 @@ def optimise_program(
         col = np.maximum(col, np.max(np.abs(J0[1:]), axis=0))
     scale = np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
 
-    lam = np.zeros(len(cons))
+    lam = np.zeros(n_val - 1)
     mu = float(penalty)
     z = np.zeros_like(x0)
     history, message, converged = [], "max_outer reached", False
@@ -345,16 +380,18 @@ def optimise_program(
     x = x0 + scale * z
     m_vals = y[1:]  # y: the values at z, from the last inner solve
     rows = []
-    for c, gv in zip(cons, m_vals, strict=True):
-        value = c.limit + (gv * c._scale() if c.upper else -gv * c._scale())
+    per_constraint = np.split(m_vals, np.cumsum(rows_of)[:-1]) if cons else []
+    for c, gv in zip(cons, per_constraint, strict=True):
+        worst = float(np.max(gv))  # a path constraint's worst node
+        value = c.limit + (worst * c._scale() if c.upper else -worst * c._scale())
         rows.append(
             {
                 "name": c.name,
-                "metric": c.metric,
+                "metric": c.metric if isinstance(c, Constraint) else c.quantity,
                 "value": float(value),
                 "limit": float(c.limit),
-                "holds": bool(gv <= constraint_tol),
-                "violation": float(max(gv, 0.0)),
+                "holds": bool(worst <= constraint_tol),
+                "violation": float(max(worst, 0.0)),
             }
         )
     fitted, fitted_bank = rebuilt(jnp.asarray(x))

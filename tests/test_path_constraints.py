@@ -1,0 +1,116 @@
+"""Path constraints (a limit at sample times): the node values against the closed forms and
+the solver's root-found peaks, the unreached nodes, the argument checks, and a constrained
+optimum that must sit where the scanned peak load meets the limit."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxentry as je
+from jaxentry.aero import ParabolicPolar
+from jaxentry.equations._problem import EntryProblem
+from jaxentry.programs import ConstantSchedule, LiftProgram
+from jaxentry.studies._path_constraints import path_quantity
+
+FLOOR = 100_000.0
+NODES = np.arange(0.0, 140.0, 0.5)  # the case-2 flights last ~120 s (they skip out)
+
+
+def _vehicle(cl):
+    return je.Vehicle(
+        1.0, ParabolicPolar(LiftProgram(ConstantSchedule(cl)), 0.4, 0.6), nose_radius=1.0
+    )
+
+
+def test_node_values_match_the_closed_forms_and_the_peaks():
+    planet, _, entry, _ = je.paper.case(2)
+    vehicle = _vehicle(0.45)
+    traj = je.solve_exact(planet, vehicle, entry, times=NODES, floor_altitude=FLOOR)
+    m = je.metrics(planet, vehicle, entry, floor_altitude=FLOOR)
+    problem = EntryProblem(planet, vehicle, entry)
+    reached = np.asarray(traj.reached)
+    assert reached[0] and not reached[-1]  # the flight ends inside the node range
+    q = np.asarray(path_quantity(problem, traj, "heat_rate"))
+    n = np.asarray(path_quantity(problem, traj, "load_factor"))
+    p = np.asarray(path_quantity(problem, traj, "dynamic_pressure"))
+    assert np.all(np.isfinite(q)) and np.all(np.isfinite(n))  # unreached: placeholders
+    rho = np.asarray(planet.atmosphere.density(traj.altitude))[reached]
+    speed = np.asarray(traj.speed)[reached]
+    # Sutton-Graves k sqrt(rho / r_n) V^3 and 0.5 rho V^2, written out here
+    k = float(planet.sutton_graves)
+    np.testing.assert_allclose(q[reached], k * np.sqrt(rho / 1.0) * speed**3, rtol=1e-12)
+    np.testing.assert_allclose(p[reached], 0.5 * rho * speed**2, rtol=1e-12)
+    # C_D = 0.4 + 0.6 C_L^2 at C_L = 0.45; load = 0.5 rho V^2 (A/m) sqrt(CL^2+CD^2) / g0
+    cl, cd = 0.45, 0.4 + 0.6 * 0.45**2
+    load = 0.5 * rho * speed**2 * np.hypot(cl, cd) / float(planet.standard_gravity)
+    np.testing.assert_allclose(n[reached], load, rtol=1e-12)
+    # the nodes sample the flight: their maximum sits just below the root-found peak
+    for nodes, peak in ((n, m.peak_load_factor), (q, m.peak_heat_rate)):
+        top = nodes[reached].max()
+        assert top <= float(peak) * (1 + 1e-9)
+        assert top >= float(peak) * (1 - 1e-3)
+    c = je.PathConstraint("n <= 4", "load_factor", 4.0, tuple(NODES))
+    g = np.asarray(c.g(jnp.asarray(n), traj.reached))
+    np.testing.assert_array_equal(g[~reached], -1.0)  # a node after the end holds
+    np.testing.assert_allclose(g[reached], (n[reached] - 4.0) / 4.0)
+    lower = je.PathConstraint("n >= 1", "load_factor", 1.0, tuple(NODES), upper=False)
+    np.testing.assert_allclose(np.asarray(lower.g(n, traj.reached))[reached], 1.0 - n[reached])
+
+
+def test_path_constraint_arguments():
+    with pytest.raises(ValueError, match="quantity must be one of"):
+        je.PathConstraint("x", "mach", 1.0, (0.0, 1.0))
+    with pytest.raises(ValueError, match="limit of x must be finite"):
+        je.PathConstraint("x", "heat_rate", np.inf, (0.0, 1.0))
+    with pytest.raises(ValueError, match="times of x must be strictly increasing"):
+        je.PathConstraint("x", "heat_rate", 1.0, (0.0, 2.0, 1.0))
+    with pytest.raises(ValueError, match="times of x must be finite and >= 0"):
+        je.PathConstraint("x", "heat_rate", 1.0, (-1.0, 2.0))
+    with pytest.raises(ValueError, match="scale of x must be > 0"):
+        je.PathConstraint("x", "heat_rate", 1.0, (1.0, 2.0), scale=0.0)
+    c = je.heat_rate_path(70.0, np.arange(3.0))
+    assert c.quantity == "heat_rate" and c.upper and c.times == (0.0, 1.0, 2.0)
+    planet, _, entry, _ = je.paper.case(2)
+    bare = je.Vehicle(1.0, ParabolicPolar(LiftProgram(ConstantSchedule(0.3)), 0.4, 0.6))
+    with pytest.raises(ValueError, match="heat_rate path constraint needs"):
+        je.optimise_program(planet, bare, entry, constraints=[c])
+    with pytest.raises(TypeError, match="Constraint or PathConstraint"):
+        je.optimise_program(planet, bare, entry, constraints=[("peak_load_factor", 5.0)])
+
+
+@pytest.mark.slow
+def test_load_limited_optimum_sits_where_the_scanned_peak_meets_the_limit():
+    """Minimise the final (exit) speed with C_L constant: it falls with C_L, and the peak
+    load rises as C_L falls, so a load limit L at the nodes puts the optimum where the
+    nodes' maximum equals L -- located here by a scan and a root find of the peak."""
+    planet, _, entry, _ = je.paper.case(2)
+
+    @jax.jit
+    @jax.vmap
+    def peak_and_speed(cl):
+        m = je.metrics(planet, _vehicle(cl), entry, floor_altitude=FLOOR)
+        return m.peak_load_factor, m.final_speed
+
+    grid = jnp.linspace(0.3, 0.6, 31)
+    peak, vfin = (np.asarray(a) for a in peak_and_speed(grid))
+    assert np.all(np.diff(vfin) > 0) and np.all(np.diff(peak) < 0)
+    limit = float(np.interp(0.4, grid, peak))  # the peak at C_L = 0.4
+    cons = [je.PathConstraint("load <= limit", "load_factor", limit, tuple(NODES))]
+    res = je.optimise_program(
+        planet, _vehicle(0.5), entry, objective="final_speed", constraints=cons,
+        floor_altitude=FLOOR, max_outer=12,
+    )  # fmt: skip
+    cl = float(res.parameters)
+    # where the root-found peak equals the limit (the nodes sit within 0.5 s of it)
+    lo, hi = 0.35, 0.45
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        p = float(je.metrics(planet, _vehicle(mid), entry, floor_altitude=FLOOR).peak_load_factor)
+        lo, hi = (lo, mid) if p < limit else (mid, hi)
+    assert cl == pytest.approx(0.5 * (lo + hi), abs=2e-3)
+    (row,) = res.constraints
+    assert res.feasible and row["holds"] and row["metric"] == "load_factor"
+    assert row["value"] == pytest.approx(limit, rel=1e-5)  # active at its worst node
+    assert res.multipliers.shape == (len(NODES),) and res.multipliers.max() > 0
+    assert int(np.sum(res.multipliers > 0)) <= 3  # only the nodes around the peak bind
