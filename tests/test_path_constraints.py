@@ -114,3 +114,28 @@ def test_load_limited_optimum_sits_where_the_scanned_peak_meets_the_limit():
     assert row["value"] == pytest.approx(limit, rel=1e-5)  # active at its worst node
     assert res.multipliers.shape == (len(NODES),) and res.multipliers.max() > 0
     assert int(np.sum(res.multipliers > 0)) <= 3  # only the nodes around the peak bind
+    # scipy's SLSQP on the same values and Jacobian: the same optimum
+    sq = je.optimise_program(
+        planet, _vehicle(0.5), entry, objective="final_speed", constraints=cons,
+        floor_altitude=FLOOR, method="slsqp",
+    )  # fmt: skip
+    assert sq.converged and sq.feasible, sq.message
+    assert float(sq.parameters) == pytest.approx(cl, abs=1e-6)
+    assert sq.constraints[0]["value"] == pytest.approx(limit, rel=1e-8)
+    assert sq.kkt_residual < 1e-6 and 0 < int(np.sum(sq.multipliers > 0)) <= 3
+
+
+def test_slsqp_multipliers_solve_the_stationarity_of_the_active_rows():
+    from jaxentry.studies._optimise_slsqp import multipliers_and_kkt
+
+    # minimise -x - 2y subject to x <= 1, y <= 1 (both active), x + y <= 5 (inactive)
+    df = np.array([-1.0, -2.0])
+    dg = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    g = np.array([0.0, 0.0, -3.0])
+    lam, kkt, gnorm = multipliers_and_kkt(df, dg, g, 1e-8)
+    np.testing.assert_allclose(lam, [1.0, 2.0, 0.0], atol=1e-14)
+    assert kkt < 1e-14 and gnorm < 1e-14
+    # the wrong side: a multiplier would have to be negative, so stationarity fails
+    lam, kkt, _ = multipliers_and_kkt(-df, dg, g, 1e-8)
+    np.testing.assert_array_equal(lam, 0.0)
+    assert kkt == pytest.approx(2.0)

@@ -63,3 +63,18 @@ def test_betts_shuttle_maximum_crossrange_reaches_the_published_optimum():
     )
     np.testing.assert_allclose(opt.objective, lat, rtol=1e-8)
     np.testing.assert_allclose(float(m.final_speed), v, rtol=1e-8)
+
+
+def test_an_exit_altitude_reaches_the_optimiser(monkeypatch):
+    """``exit_altitude`` (a climb above the entry altitude stays a flight) is passed on,
+    and a caller's own keyword wins."""
+    from jaxentry.studies import _optimal_entry_problems as module
+
+    seen = []
+    monkeypatch.setattr(module, "optimise_program", lambda *a, **kw: seen.append(kw))
+    prob = shuttle_max_crossrange(4)._replace(exit_altitude=400_000.0)
+    prob.solve()
+    prob.solve(exit_altitude=300_000.0)
+    shuttle_max_crossrange(4).solve()
+    assert [kw["exit_altitude"] for kw in seen] == [400_000.0, 300_000.0, None]
+    assert all(kw["floor_altitude"] == 80_000.0 for kw in seen)

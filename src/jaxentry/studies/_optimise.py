@@ -42,6 +42,7 @@ from ..solvers._metrics import metrics
 from ..solvers._metrics_result import check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ._free_parameters import FreeParameters
+from ._optimise_slsqp import slsqp
 from ._path_constraints import PathConstraint, path_quantity
 from ._sensitivity import LATERAL_OUTPUTS, METRIC_OUTPUTS
 
@@ -215,7 +216,11 @@ def optimise_program(
             optimise (default: its :func:`~jaxentry.programs.default_parameters`, e.g.
             a constant's value, a schedule's knot values, the reversal switch points);
             ``lambda b: ()`` keeps the bank program fixed.
-        method: ``"augmented_lagrangian"`` or ``"penalty"`` (quadratic, growing weight).
+        method: ``"augmented_lagrangian"``, ``"penalty"`` (quadratic, growing weight) or
+            ``"slsqp"`` (scipy's sequential quadratic programming on the same values and
+            forward-mode Jacobian, each constraint row linearised on its own: for many
+            constraint rows, e.g. path constraints, or limits active along an arc;
+            at most ``max_outer * max_inner`` iterations, ``penalty`` unused).
         limits: a :class:`jaxentry.Limits`, or its fields as keywords
             (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
             ``max_time``): the flight's limits, as for :func:`jaxentry.metrics` [length,
@@ -238,8 +243,8 @@ def optimise_program(
     """
     if objective not in METRIC_OUTPUTS:
         raise ValueError(f"objective must be one of {METRIC_OUTPUTS}; got {objective!r}")
-    if method not in ("augmented_lagrangian", "penalty"):
-        raise ValueError(f"method must be 'augmented_lagrangian' or 'penalty'; got {method!r}")
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}; got {method!r}")
     for name, v in (("max_outer", max_outer), ("max_inner", max_inner)):
         if not isinstance(v, int) or v < 1:
             raise ValueError(f"{name} must be an int >= 1; got {v!r}")
@@ -318,9 +323,26 @@ def optimise_program(
                 k += 1
         return jnp.concatenate(parts)
 
-    inner = _inner_solver(values, opts_fwd, sign, method, max_inner, gtol)
     x0 = np.asarray(x0)
     n_par, n_val = x0.size, 1 + sum(rows_of)
+    if method == "slsqp":
+        jac = eqx.filter_jit(_jacobian(values, opts_fwd))
+        y0, J0 = (np.asarray(a) for a in jac(np.zeros(n_par), x0, np.ones(n_par)))
+        f_scale, scale = _scaling(y0, J0, cons)
+        out = slsqp(
+            lambda z: tuple(np.asarray(a) for a in jac(z, x0, scale)),
+            n_par, n_val - 1, sign, f_scale, max_outer * max_inner, 1e-12, constraint_tol,
+        )  # fmt: skip
+        z, y, lam, kkt = out.z, out.y, out.multipliers, out.kkt
+        gnorm, history = out.gradient_norm, out.history
+        feasible = float(np.max(y[1:], initial=-np.inf)) <= constraint_tol
+        converged = out.success and feasible and np.isfinite(y).all()
+        message = f"SLSQP: {out.message} (KKT residual {kkt:.1e})"
+        return _result(
+            x0 + scale * z, y, cons, rows_of, constraint_tol, rebuilt, unravel, bank,
+            history, lam, gnorm, kkt, converged, message,
+        )  # fmt: skip
+    inner = _inner_solver(values, opts_fwd, sign, method, max_inner, gtol)
 
     def solve(z, lam, mu, scale, f_scale, max_iterations):
         out = inner(
@@ -334,12 +356,7 @@ def optimise_program(
     # first evaluation (one compilation serves both; the forward-mode solve's values are
     # the plain solve's, only the adjoint differs)
     _, _, y0, J0 = solve(np.zeros(n_par), np.zeros(n_val - 1), penalty, np.ones(n_par), 1.0, 0)
-    f0 = float(y0[0])
-    f_scale = abs(f0) if f0 != 0 and np.isfinite(f0) else 1.0
-    col = np.abs(J0[0]) / f_scale
-    if cons:
-        col = np.maximum(col, np.max(np.abs(J0[1:]), axis=0))
-    scale = np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
+    f_scale, scale = _scaling(y0, J0, cons)
 
     lam = np.zeros(n_val - 1)
     mu = float(penalty)
@@ -377,8 +394,30 @@ def optimise_program(
         viol_prev = viol
     if not converged:
         message = f"max_outer reached (KKT residual {kkt:.1e})"
-    x = x0 + scale * z
-    m_vals = y[1:]  # y: the values at z, from the last inner solve
+    return _result(
+        x0 + scale * z, y, cons, rows_of, constraint_tol, rebuilt, unravel, bank,
+        history, lam, gnorm, kkt, converged, message,
+    )  # fmt: skip
+
+
+def _scaling(y0, J0, cons):
+    """The objective's scale and the parameters' (1 / the largest first derivative of
+    the normalised objective and constraints)."""
+    f0 = float(y0[0])
+    f_scale = abs(f0) if f0 != 0 and np.isfinite(f0) else 1.0
+    col = np.abs(J0[0]) / f_scale
+    if cons:
+        col = np.maximum(col, np.max(np.abs(J0[1:]), axis=0))
+    col = np.where(np.isfinite(col), col, 0.0)
+    return f_scale, np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
+
+
+def _result(
+    x, y, cons, rows_of, constraint_tol, rebuilt, unravel, bank,
+    history, lam, gnorm, kkt, converged, message,
+) -> OptimiseResult:  # fmt: skip
+    """The result table at the parameters ``x`` with values ``y``."""
+    m_vals = y[1:]
     rows = []
     per_constraint = np.split(m_vals, np.cumsum(rows_of)[:-1]) if cons else []
     for c, gv in zip(cons, per_constraint, strict=True):
@@ -413,6 +452,7 @@ def optimise_program(
     )
 
 
+_METHODS = ("augmented_lagrangian", "penalty", "slsqp")
 _MAX_BACKTRACKS = 30  # halvings of the BFGS step before the line search gives up
 # optimistix's own (Cauchy) test for the inner solves, at machine precision: the step and
 # the change of the Lagrangian both below 1e-14 (absolute and relative) -- no progress left
@@ -476,6 +516,24 @@ class _TestedBFGS(optx.AbstractMinimiser):
         return y, aux, {}
 
 
+def _jacobian(values, opts_fwd):
+    """``(z, x0, scale) -> (y, dy/dz)``: the metric vector at x = x0 + scale z and its
+    Jacobian in z, by ``jax.jacfwd`` (forward mode through the solver)."""
+    # jitted on its own so that its trace (and that of its JVP) is reused by the several
+    # traces optimistix makes of the Lagrangian
+    values_fwd = eqx.filter_jit(lambda x: values(x, opts_fwd))
+
+    def jac_values(z, x0, scale):
+        def both(zz):
+            v = values_fwd(x0 + scale * zz)
+            return v, v
+
+        Jz, y = jax.jacfwd(both, has_aux=True)(z)
+        return y, Jz
+
+    return jac_values
+
+
 def _inner_solver(values, opts_fwd, sign, method, max_inner, gtol):
     """The jitted inner solve of the augmented Lagrangian (or penalty) in the scaled
     parameters z (x = x0 + scale z), by ``optx.minimise`` with :class:`_TestedBFGS`:
@@ -488,17 +546,7 @@ def _inner_solver(values, opts_fwd, sign, method, max_inner, gtol):
     Jacobian comes back as auxiliary output (for the multipliers and the KKT test).
     """
 
-    # jitted on its own so that its trace (and that of its JVP) is reused by the several
-    # traces optimistix makes of the Lagrangian
-    values_fwd = eqx.filter_jit(lambda x: values(x, opts_fwd))
-
-    def jac_values(z, x0, scale):
-        def both(zz):
-            v = values_fwd(x0 + scale * zz)
-            return v, v
-
-        Jz, y = jax.jacfwd(both, has_aux=True)(z)
-        return y, Jz
+    jac_values = _jacobian(values, opts_fwd)
 
     @eqx.filter_custom_jvp
     def scaled_values(z, x0, scale):
