@@ -5,9 +5,10 @@ The problem of :func:`jaxentry.problems.shuttle_max_crossrange` (both controls
 piecewise-linear in speed, the final time free, the terminal speed and flight-path angle
 as equality constraints), solved at 12 and 20 knots per control from Betts' initial guess,
 against Betts' published optimum (final latitude 34.1412 deg at 2,008.59 s); then his
-heat-limited problem (peak leading-edge heat rate <= 70 BTU/ft^2/s; 30.6255 deg at
-2,198.67 s) at 20 knots, which ``optimise_program`` does not solve yet (the run records
-where it ends). Each optimum's
+heat-limited problem (leading-edge heat rate <= 70 BTU/ft^2/s along the flight; 30.6255
+deg at 2,198.67 s): the limit as a path constraint at nodes every 20 s, solved by SLSQP
+(``method="slsqp"``) continued from the 20-knot unconstrained optimum, at 60 knots per
+control (the run records where it ends, reached or not). Each optimum's
 controls are then flown again through Betts' equations as printed, written with scipy's
 ``solve_ivp`` (DOP853, rtol 1e-12) in ``tests/reference_betts.py``: an independent check
 that jaxentry's 3-DOF model over a non-rotating planet is Betts' model.
@@ -30,15 +31,22 @@ from jaxentry.problems import shuttle_max_crossrange
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from reference_betts import betts_final_state  # noqa: E402
 
+HEAT_KNOTS = 60
 
-def run(knots: int, heat_limit: float | None = None) -> dict:
+
+def run(knots: int, heat_limit: float | None = None, start=None, **solve) -> tuple:
+    """One solve; ``start``: an earlier result whose controls (interpolated onto this
+    problem's knots) are the initial guess (a continuation), else Betts' guess."""
     prob = shuttle_max_crossrange(knots, heat_limit=heat_limit)
+    if start is not None:
+        prob = prob.continued_from(start)
     t0 = time.perf_counter()
-    opt = prob.solve()
+    opt = prob.solve(**solve)
     wall = time.perf_counter() - t0
     m = je.metrics(
-        prob.planet, opt.vehicle, prob.entry, bank=opt.bank, floor_altitude=prob.floor_altitude
-    )
+        prob.planet, opt.vehicle, prob.entry, bank=opt.bank, floor_altitude=prob.floor_altitude,
+        exit_altitude=prob.exit_altitude,
+    )  # fmt: skip
     speeds = np.asarray(opt.bank.knots)
     lat, vf, gf, tf = betts_final_state(
         np.asarray(opt.vehicle.aero.angle.values), np.asarray(opt.bank.values), speeds
@@ -48,6 +56,8 @@ def run(knots: int, heat_limit: float | None = None) -> dict:
     out = {
         "knots_per_control": knots,
         "heat_limit_btu_ft2_s": heat_limit,
+        "method": solve.get("method", "augmented_lagrangian"),
+        "initial_guess": "Betts'" if start is None else "the unconstrained optimum",
         "peak_heat_rate_btu_ft2_s": float(m.peak_heat_rate),
         "final_latitude_deg": lat_deg,
         "published_deg": published,
@@ -59,7 +69,7 @@ def run(knots: int, heat_limit: float | None = None) -> dict:
         "feasible": bool(opt.feasible),
         "converged": bool(opt.converged),
         "message": str(opt.message),
-        "outer_iterations": len(opt.history),
+        "iterations": len(opt.history),
         "wall_s_including_compilation": wall,
         "scipy_betts_equations": {
             "final_latitude_deg": float(np.rad2deg(lat)),
@@ -73,12 +83,18 @@ def run(knots: int, heat_limit: float | None = None) -> dict:
         "speed_knots_fps": speeds.tolist(),
     }
     print(knots, {k: v for k, v in out.items() if not isinstance(v, list)}, flush=True)
-    return out
+    return out, opt
 
 
 def main() -> None:
-    # the heat-limited problem (Betts: 30.6255 deg): recorded whether solved or not
-    write("shuttle_crossrange", {"runs": [run(12), run(20), run(20, heat_limit=70.0)]})
+    r12, _ = run(12)
+    r20, opt20 = run(20)
+    # the heat-limited problem (Betts: 30.6255 deg), recorded whether solved or not: by
+    # SLSQP continued from the unconstrained optimum (the limit at nodes every 20 s,
+    # HEAT_KNOTS knots per control)
+    hot, _ = run(HEAT_KNOTS, heat_limit=70.0, start=opt20, method="slsqp", max_outer=150,
+                 max_inner=1)  # fmt: skip
+    write("shuttle_crossrange", {"runs": [r12, r20, hot]})
 
 
 if __name__ == "__main__":

@@ -70,6 +70,15 @@ def test_heating_arguments_are_checked():
             shuttle_heat_rate))  # fmt: skip
     with pytest.raises(ValueError, match="heat_limit must be > 0"):
         shuttle_max_crossrange(4, heat_limit=-1.0)
+    with pytest.raises(ValueError, match=r"heat_node_spacing must be in \(0, 1000\] s"):
+        shuttle_max_crossrange(4, heat_limit=70.0, heat_node_spacing=0.0)
+    # the heat-limited problem: the limit at nodes every 20 s, room to climb above entry
+    limited = shuttle_max_crossrange(4, heat_limit=70.0)
+    path = limited.constraints[-1]
+    assert isinstance(path, je.PathConstraint) and path.quantity == "heat_rate"
+    assert path.limit == 70.0 and path.times[:2] == (0.0, 20.0) and path.times[-1] == 2_580.0
+    assert limited.exit_altitude == 400_000.0
+    assert shuttle_max_crossrange(4).exit_altitude is None
     # a vehicle without heating: NaN heat outputs, heating False
     bare = je.Vehicle(with_nose.area_over_mass, with_nose.aero)
     assert not bare.has_heating and with_nose.has_heating

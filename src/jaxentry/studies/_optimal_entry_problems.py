@@ -20,6 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 
@@ -33,9 +34,9 @@ from ._optimise import (
     Constraint,
     OptimiseResult,
     final_speed_window,
-    max_heat_rate,
     optimise_program,
 )
+from ._path_constraints import PathConstraint, heat_rate_path
 
 __all__ = ["OptimalEntryProblem", "shuttle_max_crossrange", "shuttle_aero", "shuttle_heat_rate"]
 
@@ -91,13 +92,37 @@ class OptimalEntryProblem(NamedTuple):
     bank: PiecewiseLinear
     objective: str
     maximise: bool
-    constraints: Sequence[Constraint]
+    constraints: Sequence[Constraint | PathConstraint]
     parameters: Callable[[Any], Any]
     floor_altitude: float
     published: float
     published_time: float
     source: str
     exit_altitude: float | None = None
+
+    def continued_from(self, result: OptimiseResult) -> OptimalEntryProblem:
+        """This problem with the controls of an earlier ``result`` (e.g. of the problem
+        without its path constraint, or with fewer knots) as the initial guess: a
+        continuation. Both controls must be :class:`~jaxentry.programs.PiecewiseLinear`
+        (as :func:`shuttle_max_crossrange`'s are); the earlier values are interpolated
+        linearly onto this problem's knots."""
+        angle, bank = self.vehicle.aero.angle, self.bank
+        old_angle, old_bank = result.vehicle.aero.angle, result.bank
+        for s in (angle, bank, old_angle, old_bank):
+            if not isinstance(s, PiecewiseLinear):
+                raise TypeError(
+                    f"continued_from needs PiecewiseLinear controls; got {type(s).__name__}"
+                )
+
+        def onto(new, old):
+            return jnp.asarray(
+                np.interp(np.asarray(new.knots), np.asarray(old.knots), np.asarray(old.values))
+            )
+
+        vehicle = eqx.tree_at(lambda v: v.aero.angle.values, self.vehicle, onto(angle, old_angle))
+        return self._replace(
+            vehicle=vehicle, bank=eqx.tree_at(lambda b: b.values, bank, onto(bank, old_bank))
+        )
 
     def solve(self, **kwargs) -> OptimiseResult:
         """:func:`jaxentry.optimise_program` on this problem."""
@@ -122,6 +147,7 @@ def shuttle_max_crossrange(
     alpha_deg: float = 17.4,
     bank_deg: tuple[float, float] = (-75.0, 0.0),
     heat_limit: float | None = None,
+    heat_node_spacing: float = 20.0,
 ) -> OptimalEntryProblem:
     """Betts' Space Shuttle maximum-crossrange re-entry (see the module docstring).
 
@@ -132,9 +158,13 @@ def shuttle_max_crossrange(
         bank_deg: the initial bank angle [deg] at entry speed and at the final speed,
             linear between (dymos' guess, -75 to 0 deg; negative turns north).
         heat_limit: an upper limit on Betts' wing leading-edge heat rate
-            (:func:`shuttle_heat_rate`) [BTU/ft^2/s], a constraint on the flight's peak
-            heat rate; Betts' heat-limited problem is ``heat_limit=70.0``. ``None``: no
-            limit (the heat rate is still reported by the metrics).
+            (:func:`shuttle_heat_rate`) [BTU/ft^2/s], a path constraint
+            (:class:`~jaxentry.PathConstraint`) at nodes every ``heat_node_spacing``
+            seconds from entry to 2,600 s; Betts' heat-limited problem is
+            ``heat_limit=70.0``, best solved with ``solve(method="slsqp")``. Its exit
+            altitude is 400,000 ft (the flight may climb back above its entry). ``None``:
+            no limit (the heat rate is still reported by the metrics).
+        heat_node_spacing: the path constraint's node spacing [s].
 
     Returns:
         An :class:`OptimalEntryProblem` in ft, slug, s: maximise ``final_latitude`` [rad]
@@ -147,6 +177,8 @@ def shuttle_max_crossrange(
         raise ValueError(f"knots must be an int >= 2; got {knots!r}")
     if heat_limit is not None and not (np.isfinite(heat_limit) and heat_limit > 0):
         raise ValueError(f"heat_limit must be > 0 (BTU/ft^2/s) or None; got {heat_limit!r}")
+    if not (np.isfinite(heat_node_spacing) and 0 < heat_node_spacing <= 1_000):
+        raise ValueError(f"heat_node_spacing must be in (0, 1000] s; got {heat_node_spacing!r}")
     planet = Planet(
         _RADIUS, _MU, Exponential(_RHO0, _SCALE_HEIGHT), standard_gravity=_G0
     )  # no rotation, no J2: Betts' model
@@ -170,7 +202,8 @@ def shuttle_max_crossrange(
         Constraint("final_flight_path_angle <= -5 deg", "final_flight_path_angle", gamma_f),
     ]  # fmt: skip
     if heat_limit is not None:
-        constraints.append(max_heat_rate(float(heat_limit)))
+        nodes = np.arange(0.0, 2_600.0, float(heat_node_spacing))
+        constraints.append(heat_rate_path(float(heat_limit), nodes))
     limited = heat_limit is not None
     return OptimalEntryProblem(
         planet=planet,
@@ -184,6 +217,7 @@ def shuttle_max_crossrange(
         floor_altitude=80_000.0,
         published=float(np.deg2rad(30.6255 if limited else 34.1412)),
         published_time=2_198.67 if limited else 2_008.59,
+        exit_altitude=400_000.0 if limited else None,
         source="Betts, Practical Methods for Optimal Control and Estimation Using "
         "Nonlinear Programming, 2nd ed. (SIAM 2010), sec. 6.1",
     )

@@ -331,7 +331,7 @@ def optimise_program(
         f_scale, scale = _scaling(y0, J0, cons)
         out = slsqp(
             lambda z: tuple(np.asarray(a) for a in jac(z, x0, scale)),
-            n_par, n_val - 1, sign, f_scale, max_outer * max_inner, 1e-12, constraint_tol,
+            n_par, n_val - 1, sign, f_scale, max_outer * max_inner, _SLSQP_FTOL, constraint_tol,
         )  # fmt: skip
         z, y, lam, kkt = out.z, out.y, out.multipliers, out.kkt
         gnorm, history = out.gradient_norm, out.history
@@ -453,6 +453,8 @@ def _result(
 
 
 _METHODS = ("augmented_lagrangian", "penalty", "slsqp")
+# SLSQP's stop on the change of the normalised objective (its scale is the start's |f|)
+_SLSQP_FTOL = 1e-10
 _MAX_BACKTRACKS = 30  # halvings of the BFGS step before the line search gives up
 # optimistix's own (Cauchy) test for the inner solves, at machine precision: the step and
 # the change of the Lagrangian both below 1e-14 (absolute and relative) -- no progress left
