@@ -5,6 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from constant_lift_scan import scan_constant_lift
 
 import jaxentry as je
 from jaxentry.aero import ParabolicPolar
@@ -20,17 +21,9 @@ def _vehicle(cl):
 @pytest.fixture(scope="module")
 def scan():
     """Peak load and final speed on a grid of constant C_L (C_D = 0.4 + 0.6 C_L^2)."""
-    planet, _, entry, _ = je.paper.case(2)
-
-    @jax.jit
-    @jax.vmap
-    def f(cl):
-        m = je.metrics(planet, _vehicle(cl), entry, floor_altitude=FLOOR)
-        return m.peak_load_factor, m.final_speed
-
-    grid = jnp.linspace(0.3, 0.9, 61)
-    peak, vfin = f(grid)
-    return planet, entry, np.asarray(grid), np.asarray(peak), np.asarray(vfin)
+    grid = np.linspace(0.3, 0.9, 61)
+    planet, entry, peak, vfin = scan_constant_lift(_vehicle, grid, FLOOR)
+    return planet, entry, grid, peak, vfin
 
 
 @pytest.mark.slow

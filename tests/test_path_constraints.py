@@ -2,10 +2,10 @@
 the solver's root-found peaks, the unreached nodes, the argument checks, and a constrained
 optimum that must sit where the scanned peak load meets the limit."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from constant_lift_scan import scan_constant_lift
 
 import jaxentry as je
 from jaxentry.aero import ParabolicPolar
@@ -84,16 +84,8 @@ def test_load_limited_optimum_sits_where_the_scanned_peak_meets_the_limit():
     """Minimise the final (exit) speed with C_L constant: it falls with C_L, and the peak
     load rises as C_L falls, so a load limit L at the nodes puts the optimum where the
     nodes' maximum equals L -- located here by a scan and a root find of the peak."""
-    planet, _, entry, _ = je.paper.case(2)
-
-    @jax.jit
-    @jax.vmap
-    def peak_and_speed(cl):
-        m = je.metrics(planet, _vehicle(cl), entry, floor_altitude=FLOOR)
-        return m.peak_load_factor, m.final_speed
-
-    grid = jnp.linspace(0.3, 0.6, 31)
-    peak, vfin = (np.asarray(a) for a in peak_and_speed(grid))
+    grid = np.linspace(0.3, 0.6, 31)
+    planet, entry, peak, vfin = scan_constant_lift(_vehicle, grid, FLOOR)
     assert np.all(np.diff(vfin) > 0) and np.all(np.diff(peak) < 0)
     limit = float(np.interp(0.4, grid, peak))  # the peak at C_L = 0.4
     cons = [je.PathConstraint("load <= limit", "load_factor", limit, tuple(NODES))]

@@ -302,7 +302,7 @@ def optimise_program(
 
     # the path constraints' nodes: one solve at the union of their times
     nodes = np.unique(np.concatenate([np.asarray(c.times) for c in paths])) if paths else None
-    node_index = [np.searchsorted(nodes, c.times) if paths else None for c in paths]
+    node_index = [np.searchsorted(nodes, c.times) for c in paths]
     rows_of = [1 if isinstance(c, Constraint) else len(c.times) for c in cons]
 
     def values(x, o):

@@ -47,16 +47,22 @@ def slsqp(evaluate, n_par, n_con, sign, f_scale, max_iterations, ftol, constrain
     normalised constraints <= 0)."""
     cache: dict = {}
 
-    def ev(z):
+    def raw(z):
+        """The evaluation at z, kept for the last point asked (SLSQP asks for the
+        objective, the constraints and their Jacobians separately; the result's point is
+        the last one it asked for)."""
         key = np.asarray(z, dtype=float).tobytes()
         if key not in cache:
             cache.clear()
-            y, J = evaluate(np.asarray(z, dtype=float))
-            if not np.all(np.isfinite(y)):  # a failed flight: a bad point, not a crash
-                y = np.where(np.isfinite(y), y, 1e6)
-                J = np.where(np.isfinite(J), J, 0.0)
-            cache[key] = (y, J)
+            cache[key] = evaluate(np.asarray(z, dtype=float))
         return cache[key]
+
+    def ev(z):
+        y, J = raw(z)
+        if not np.all(np.isfinite(y)):  # a failed flight: a bad point, not a crash
+            y = np.where(np.isfinite(y), y, 1e6)
+            J = np.where(np.isfinite(J), J, 0.0)
+        return y, J
 
     history: list = []
     res = scipy.optimize.minimize(
@@ -73,7 +79,7 @@ def slsqp(evaluate, n_par, n_con, sign, f_scale, max_iterations, ftol, constrain
         options={"maxiter": int(max_iterations), "ftol": float(ftol)},
     )
     z = np.asarray(res.x)
-    y, J = evaluate(z)
+    y, J = raw(z)  # unmasked: a failed flight's NaN stays visible
     df, dg, g = sign * J[0] / f_scale, J[1:], y[1:]
     lam, kkt, gnorm = multipliers_and_kkt(df, dg, g, max(constraint_tol, 1e-8))
     return SlsqpOutcome(z, y, J, lam, history, bool(res.success), str(res.message), kkt, gnorm)
