@@ -131,3 +131,39 @@ def test_slsqp_multipliers_solve_the_stationarity_of_the_active_rows():
     lam, kkt, _ = multipliers_and_kkt(-df, dg, g, 1e-8)
     np.testing.assert_array_equal(lam, 0.0)
     assert kkt == pytest.approx(2.0)
+
+
+def test_slsqp_stopped_on_an_infeasible_iterate_returns_the_best_feasible_one(monkeypatch):
+    """At the iteration limit on a point that misses a constraint, the best feasible
+    iterate is returned (and said so); a feasible last point, or a converged run, is kept."""
+    import scipy.optimize
+
+    from jaxentry.studies import _optimise_slsqp as module
+
+    def evaluate(z):  # maximise x subject to x <= 1
+        return np.array([z[0], z[0] - 1.0]), np.array([[1.0], [1.0]])
+
+    def scripted(points, success):
+        def minimize(fun, x0, jac, constraints, method, callback, options):
+            for p in points:
+                callback(np.array([p]))
+            return scipy.optimize.OptimizeResult(
+                x=np.array([points[-1]]), success=success, message="Iteration limit reached"
+            )
+
+        return minimize
+
+    def run(points, success=False):
+        monkeypatch.setattr(module.scipy.optimize, "minimize", scripted(points, success))
+        return module.slsqp(evaluate, 1, 1, -1.0, 1.0, len(points), 1e-10, 1e-6)
+
+    out = run([0.5, 0.9, 0.99, 1.2, 1.01])  # the last two miss x <= 1
+    assert out.z[0] == 0.99 and out.y[0] == 0.99
+    assert "best feasible one is returned (iteration 3 of 5)" in out.message
+    assert out.history == [0.5, 0.9, 0.99, 1.2, 1.01]
+    out = run([0.5, 0.9, 1.0 + 5e-7])  # within constraint_tol: kept
+    assert out.z[0] == 1.0 + 5e-7 and "best feasible" not in out.message
+    out = run([1.5, 1.2])  # nothing feasible: the last point, as scipy left it
+    assert out.z[0] == 1.2 and "best feasible" not in out.message
+    out = run([0.5, 1.2], success=True)  # scipy's own answer when it converged
+    assert out.z[0] == 1.2

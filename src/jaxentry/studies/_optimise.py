@@ -220,7 +220,9 @@ def optimise_program(
             ``"slsqp"`` (scipy's sequential quadratic programming on the same values and
             forward-mode Jacobian, each constraint row linearised on its own: for many
             constraint rows, e.g. path constraints, or limits active along an arc;
-            at most ``max_outer * max_inner`` iterations, ``penalty`` unused).
+            at most ``max_outer * max_inner`` iterations, ``penalty`` unused; stopped
+            short on a point that misses a constraint, it returns the best feasible
+            iterate it passed through, and its message says so).
         limits: a :class:`jaxentry.Limits`, or its fields as keywords
             (``floor_altitude``, ``exit_altitude``, ``interface_altitude``, ``min_speed``,
             ``max_time``): the flight's limits, as for :func:`jaxentry.metrics` [length,

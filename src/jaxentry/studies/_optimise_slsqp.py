@@ -6,6 +6,11 @@ ridden along an arc) needs no penalty weight to be tuned: the regime where the a
 Lagrangian's quadratic penalty makes its inner problems ill-conditioned. The values and
 their Jacobian come from one jitted forward-mode evaluation (cached on the point, since
 SLSQP asks for the objective and the constraints separately).
+
+Stopped short (the iteration limit, or a failed line search) at an infeasible point, it
+returns the best feasible iterate it passed through, if there was one: a long run that
+crept along the constraints for its last iterations should not end on a point that
+misses them by a hair.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ class SlsqpOutcome(NamedTuple):
     multipliers: np.ndarray  # >= 0, one per constraint row (NNLS on the active rows)
     history: list  # the objective after each SLSQP iteration
     success: bool
-    message: str
+    message: str  # scipy's, and whether an earlier iterate was returned
     kkt: float
     gradient_norm: float
 
@@ -64,7 +69,18 @@ def slsqp(evaluate, n_par, n_con, sign, f_scale, max_iterations, ftol, constrain
             J = np.where(np.isfinite(J), J, 0.0)
         return y, J
 
+    def feasible(y):
+        """A finite point where every normalised constraint holds."""
+        return bool(np.all(np.isfinite(y)) and np.max(y[1:], initial=-np.inf) <= constraint_tol)
+
     history: list = []
+    iterates: list = []  # (z, objective, feasible) after each iteration
+
+    def after_iteration(z):
+        y = ev(z)[0]
+        history.append(float(y[0]))
+        iterates.append((np.array(z, dtype=float), sign * float(y[0]), feasible(raw(z)[0])))
+
     res = scipy.optimize.minimize(
         lambda z: sign * ev(z)[0][0] / f_scale,
         np.zeros(n_par),
@@ -75,11 +91,21 @@ def slsqp(evaluate, n_par, n_con, sign, f_scale, max_iterations, ftol, constrain
         if n_con
         else [],
         method="SLSQP",
-        callback=lambda z: history.append(float(ev(z)[0][0])),
+        callback=after_iteration,
         options={"maxiter": int(max_iterations), "ftol": float(ftol)},
     )
-    z = np.asarray(res.x)
+    z, message = np.asarray(res.x), str(res.message)
     y, J = raw(z)  # unmasked: a failed flight's NaN stays visible
+    if not res.success and not feasible(y):
+        best = [(f, k) for k, (_, f, ok) in enumerate(iterates) if ok]
+        if best:
+            f, k = min(best)  # sign * objective: the smallest is the best
+            z = iterates[k][0]
+            y, J = raw(z)
+            message += (
+                f"; the last iterate misses the constraints: the best feasible one is "
+                f"returned (iteration {k + 1} of {len(iterates)})"
+            )
     df, dg, g = sign * J[0] / f_scale, J[1:], y[1:]
     lam, kkt, gnorm = multipliers_and_kkt(df, dg, g, max(constraint_tol, 1e-8))
-    return SlsqpOutcome(z, y, J, lam, history, bool(res.success), str(res.message), kkt, gnorm)
+    return SlsqpOutcome(z, y, J, lam, history, bool(res.success), message, kkt, gnorm)
