@@ -39,15 +39,26 @@ def betts_heat_rate(h, v, alpha):
     return q_a * 17_700.0 * np.sqrt(RHO0 * np.exp(-h / SCALE_HEIGHT)) * (1e-4 * v) ** 3.07
 
 
-def _fly(alpha, bank, knots):
+def _schedule_variable(variable):
+    """The schedules' variable of (t, state): speed [ft/s] or time [s]."""
+    if variable == "speed":
+        return lambda t, y: y[3]
+    if variable == "time":
+        return lambda t, y: t
+    raise ValueError(f"variable must be 'speed' or 'time'; got {variable!r}")
+
+
+def _fly(alpha, bank, knots, variable="speed"):
     """The flight from the entry to 80,000 ft with the heat load as a 7th state, by DOP853
-    at rtol 1e-12 with dense output."""
+    at rtol 1e-12 with dense output; the controls piecewise-linear in ``variable``."""
+    x_of = _schedule_variable(variable)
 
     def rhs(t, y):
         h, _, lat, v, gam, psi, _ = y
-        a = np.interp(v, knots, alpha)
+        x = x_of(t, y)
+        a = np.interp(x, knots, alpha)
         cl, cd = betts_coefficients(a)
-        b = np.interp(v, knots, bank)
+        b = np.interp(x, knots, bank)
         r = RADIUS + h
         g = MU / r**2
         q = 0.5 * RHO0 * np.exp(-h / SCALE_HEIGHT) * v**2 * AREA
@@ -78,11 +89,11 @@ def _fly(alpha, bank, knots):
     )
 
 
-def betts_final_state(alpha, bank, knots):
-    """Fly the controls ``alpha``, ``bank`` [rad] (piecewise-linear in speed over the speed
-    ``knots`` [ft/s]) from the entry to 80,000 ft, by DOP853 at rtol 1e-12: the final
-    (latitude [rad], speed [ft/s], flight-path angle [rad], time [s])."""
-    sol = _fly(alpha, bank, knots)
+def betts_final_state(alpha, bank, knots, variable="speed"):
+    """Fly the controls ``alpha``, ``bank`` [rad] (piecewise-linear over the ``knots`` of
+    ``variable``: speed [ft/s] or time [s]) from the entry to 80,000 ft, by DOP853 at rtol
+    1e-12: the final (latitude [rad], speed [ft/s], flight-path angle [rad], time [s])."""
+    sol = _fly(alpha, bank, knots, variable)
     yf = sol.y_events[0][0]
     return float(yf[2]), float(yf[3]), float(yf[4]), float(sol.t_events[0][0])
 
@@ -98,16 +109,17 @@ def _peak(f, tf):
     return float(f(best.x)), float(best.x)
 
 
-def betts_peaks(alpha, bank, knots):
+def betts_peaks(alpha, bank, knots, variable="speed"):
     """The same flight's peaks from its dense output: ``heat_rate`` [BTU/ft^2/s] and
     ``dynamic_pressure`` [lbf/ft^2] with their times (``*_time`` [s]), and ``heat_load``
     [BTU/ft^2]."""
-    sol = _fly(alpha, bank, knots)
+    sol = _fly(alpha, bank, knots, variable)
     tf = float(sol.t_events[0][0])
+    x_of = _schedule_variable(variable)
 
     def q(t):
         y = sol.sol(t)
-        return betts_heat_rate(y[0], y[3], np.interp(y[3], knots, alpha))
+        return betts_heat_rate(y[0], y[3], np.interp(x_of(t, y), knots, alpha))
 
     def q_dyn(t):
         y = sol.sol(t)

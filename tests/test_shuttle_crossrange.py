@@ -106,23 +106,72 @@ def test_a_continuation_interpolates_the_earlier_controls_onto_the_knots():
     earlier.bank = flat
 
 
+def test_a_continuation_from_speed_knots_to_time_knots_reads_the_earlier_flight():
+    """From speed to time: each time knot takes the earlier control at the speed that the
+    earlier flight has at that time, here read from Betts' equations flown by scipy."""
+    from types import SimpleNamespace
+
+    from reference_betts import _fly
+
+    earlier_prob = shuttle_max_crossrange(6)
+    earlier = SimpleNamespace(vehicle=earlier_prob.vehicle, bank=earlier_prob.bank)
+    timed = shuttle_max_crossrange(7, variable="time", time_span=2_400.0).continued_from(earlier)
+    speed_knots = np.asarray(earlier_prob.bank.knots)
+    alpha0, bank0 = (
+        np.asarray(earlier_prob.vehicle.aero.angle.values),
+        np.asarray(earlier_prob.bank.values),
+    )
+    sol = _fly(alpha0, bank0, speed_knots)
+    tf = float(sol.t_events[0][0])
+    t = np.asarray(timed.bank.knots)
+    np.testing.assert_allclose(t, np.linspace(0.0, 2_400.0, 7))
+    assert timed.bank.variable == "time" and timed.vehicle.aero.angle.variable == "time"
+    v = np.array([sol.sol(min(ti, tf))[3] for ti in t])  # past the end: the final speed
+    np.testing.assert_allclose(
+        np.asarray(timed.bank.values), np.interp(v, speed_knots, bank0), atol=2e-5
+    )
+    np.testing.assert_allclose(
+        np.asarray(timed.vehicle.aero.angle.values), np.interp(v, speed_knots, alpha0), atol=2e-5
+    )
+    # and back again: time to speed, the same controls at each speed knot
+    back = shuttle_max_crossrange(6).continued_from(
+        SimpleNamespace(vehicle=timed.vehicle, bank=timed.bank)
+    )
+    assert back.bank.variable == "speed"
+    t_vals = np.asarray(timed.bank.values)
+    sol = _fly(np.asarray(timed.vehicle.aero.angle.values), t_vals, t, "time")
+    ts = np.linspace(0.0, float(sol.t_events[0][0]), 20_001)
+    speeds = sol.sol(ts)[3]  # falling along the flight
+    at = np.interp(speed_knots, speeds[::-1], ts[::-1])  # the time of each speed knot
+    np.testing.assert_allclose(np.asarray(back.bank.values), np.interp(at, t, t_vals), atol=2e-5)
+    with pytest.raises(ValueError, match="variable must be 'speed' or 'time'"):
+        shuttle_max_crossrange(6, variable="energy")
+    with pytest.raises(ValueError, match="time_span must be in"):
+        shuttle_max_crossrange(6, variable="time", time_span=100.0)
+
+
 @pytest.mark.slow
 @pytest.mark.extended
-def test_betts_heat_limited_shuttle_by_slsqp_from_the_unconstrained_optimum():
+def test_betts_heat_limited_shuttle_reaches_the_published_optimum():
     """Betts' heat-limited problem (<= 70 BTU/ft^2/s along the flight; 30.6255 deg): the
-    limit at nodes every 20 s, SLSQP continued from the 20-knot unconstrained optimum.
-    Measured 1.4e-3 below the published optimum at 60 knots (not the issue's 1e-3)."""
+    limit at nodes every 20 s, SLSQP continued from the 20-knot unconstrained optimum
+    with 60 knots per control in speed (measured 1.4e-3 below Betts), then again with 60
+    knots in time (measured 3.2e-4 below: within the issue's 1e-3)."""
     free = shuttle_max_crossrange(20).solve()
-    prob = shuttle_max_crossrange(60, heat_limit=70.0).continued_from(free)
-    opt = prob.solve(method="slsqp", max_outer=150, max_inner=1)
+    slsqp = {"method": "slsqp", "max_outer": 150, "max_inner": 1}
+    in_speed = shuttle_max_crossrange(60, heat_limit=70.0).continued_from(free).solve(**slsqp)
+    assert in_speed.feasible, in_speed.constraints
+    prob = shuttle_max_crossrange(60, heat_limit=70.0, variable="time")
+    assert abs(in_speed.objective - prob.published) / prob.published < 3e-3
+    opt = prob.continued_from(in_speed).solve(**slsqp)
     assert opt.feasible, opt.constraints
-    assert abs(opt.objective - prob.published) / prob.published < 3e-3
+    assert abs(opt.objective - prob.published) / prob.published < 1e-3
     assert opt.objective < prob.published * (1 + 1e-3)
     knots = np.asarray(opt.bank.knots)
     alpha, bank = np.asarray(opt.vehicle.aero.angle.values), np.asarray(opt.bank.values)
     # Betts' equations in scipy: the same end, and a peak that the nodes hold to 0.5 %
-    lat, v, gam, tf = betts_final_state(alpha, bank, knots)
+    lat, v, gam, tf = betts_final_state(alpha, bank, knots, "time")
     np.testing.assert_allclose(opt.objective, lat, rtol=1e-8)
     assert abs(v - 2_500.0) < 1e-2 and abs(np.rad2deg(gam) + 5.0) < 1e-4
-    assert abs(tf - prob.published_time) / prob.published_time < 2e-2
-    assert 70.0 <= betts_peaks(alpha, bank, knots)["heat_rate"] < 70.0 * 1.005
+    assert abs(tf - prob.published_time) / prob.published_time < 2e-3
+    assert 70.0 <= betts_peaks(alpha, bank, knots, "time")["heat_rate"] < 70.0 * 1.005

@@ -4,6 +4,7 @@ imported by ``import jaxentry``)."""
 
 from .studies import _optimal_entry_problems as _impl
 from .studies._optimal_entry_problems import (
+    SHUTTLE_UNITS,
     OptimalEntryProblem,
     shuttle_aero,
     shuttle_heat_rate,
@@ -12,4 +13,10 @@ from .studies._optimal_entry_problems import (
 
 __doc__ = _impl.__doc__
 
-__all__ = ["OptimalEntryProblem", "shuttle_max_crossrange", "shuttle_aero", "shuttle_heat_rate"]
+__all__ = [
+    "OptimalEntryProblem",
+    "shuttle_max_crossrange",
+    "shuttle_aero",
+    "shuttle_heat_rate",
+    "SHUTTLE_UNITS",
+]

@@ -53,6 +53,16 @@ class Units:
     ballistic: tuple[str, float]
     pressure: tuple[str, float]
 
+    def with_heat(self, rate: tuple[str, float], load: tuple[str, float] | None = None) -> Units:
+        """These units with the heat rate (and the heat load) shown as ``(word, factor)``:
+        for a heating model whose output is not power per area in the user's units, e.g.
+        Betts' Shuttle rate, printed in BTU/(ft²·s) in ft-slug-s problems
+        (``FT_SLUG_S.with_heat(("BTU/(ft²·s)", 1.0), ("BTU/ft²", 1.0))``, which is
+        :data:`jaxentry.problems.SHUTTLE_UNITS`); pass it as a figure's ``units=``."""
+        return dataclasses.replace(
+            self, heat_rate=rate, heat_load=self.heat_load if load is None else load
+        )
+
 
 #: SI (m, kg, s), shown as km, km/s, W/cm², kJ/cm².
 SI = Units(

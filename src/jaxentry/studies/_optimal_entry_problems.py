@@ -9,10 +9,16 @@ and the angle of attack and bank angle are chosen to end as far north as possibl
 Betts' optimum (collocation): final latitude 34.1412 deg at 2,008.59 s; with the wing
 leading-edge heat rate limited to 70 BTU/ft^2/s, 30.6255 deg at 2,198.67 s.
 
-Here both controls are piecewise-linear schedules in speed (``knots`` values each, the
-flight is monotone in speed), the final time is free (the flight ends at the 80,000 ft
-floor) and the terminal speed and flight-path angle are equality constraints (each as a
-pair of inequalities). Units: ft, slug, s (Betts' own).
+Here both controls are piecewise-linear schedules (``knots`` values each) in speed (the
+flight is monotone in speed) or in time (Betts' own independent variable), the final time
+is free (the flight ends at the 80,000 ft floor) and the terminal speed and flight-path
+angle are equality constraints (each as a pair of inequalities). Units: ft, slug, s
+(Betts' own).
+
+Speed or time: without the heat limit both reach Betts' optimum. With it, the optimum
+spends its first few hundred seconds high and fast, riding the limit, while the speed
+falls by only a few thousand ft/s: knots even in speed leave that arc a handful of them
+(60 knots: 1.4e-3 below Betts), knots even in time resolve it (60 knots: 3e-4 below).
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ from ..models._planet import Planet
 from ..models._programs import AngleOfAttack, PiecewiseLinear
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
+from ..plot._units import FT_SLUG_S
+from ..solvers._exact import solve_exact
 from ._optimise import (
     Constraint,
     OptimiseResult,
@@ -38,7 +46,13 @@ from ._optimise import (
 )
 from ._path_constraints import PathConstraint, heat_rate_path
 
-__all__ = ["OptimalEntryProblem", "shuttle_max_crossrange", "shuttle_aero", "shuttle_heat_rate"]
+__all__ = [
+    "OptimalEntryProblem",
+    "shuttle_max_crossrange",
+    "shuttle_aero",
+    "shuttle_heat_rate",
+    "SHUTTLE_UNITS",
+]
 
 # Betts' data (ft, slug, s, lb): Earth, atmosphere, vehicle
 _RADIUS = 20_902_900.0  # ft
@@ -66,10 +80,16 @@ def shuttle_heat_rate(density: Any, speed: Any, alpha: Any) -> Any:
     [ft/s] and angle of attack [rad]: ``q_a(alpha) * 17700 sqrt(rho) (1e-4 v)^3.07``.
     The problem's vehicle carries it as its heating model
     (:class:`jaxentry.heating.AngleOfAttackHeating`), so the metrics' peak heat rate is
-    this rate."""
+    this rate, in BTU/ft^2/s as printed (not ft-lbf/ft^2/s, the ft-slug-s power per
+    area): label figures of it with ``units=SHUTTLE_UNITS``."""
     a = jnp.rad2deg(alpha)
     q_a = _QA[0] + _QA[1] * a + _QA[2] * a**2 + _QA[3] * a**3
     return q_a * 17_700.0 * jnp.sqrt(density) * (1e-4 * speed) ** 3.07
+
+
+#: ft-slug-s figure units with the heat rate and load as given (BTU/(ft²·s), BTU/ft²), as
+#: :func:`shuttle_heat_rate` returns them: ``units=`` of :mod:`jaxentry.plot`'s figures.
+SHUTTLE_UNITS = FT_SLUG_S.with_heat(("BTU/(ft²·s)", 1.0), ("BTU/ft²", 1.0))
 
 
 def _alpha_values(aero: AngleOfAttack):
@@ -104,8 +124,11 @@ class OptimalEntryProblem(NamedTuple):
         """This problem with the controls of an earlier ``result`` (e.g. of the problem
         without its path constraint, or with fewer knots) as the initial guess: a
         continuation. Both controls must be :class:`~jaxentry.programs.PiecewiseLinear`
-        (as :func:`shuttle_max_crossrange`'s are); the earlier values are interpolated
-        linearly onto this problem's knots."""
+        (as :func:`shuttle_max_crossrange`'s are). In the same variable, the earlier
+        values are interpolated linearly onto this problem's knots; from speed to time
+        (or back), the earlier optimum is flown once and its controls read at the time
+        (speed) of each knot along that flight (a knot past its end takes the final
+        value)."""
         angle, bank = self.vehicle.aero.angle, self.bank
         old_angle, old_bank = result.vehicle.aero.angle, result.bank
         for s in (angle, bank, old_angle, old_bank):
@@ -113,11 +136,27 @@ class OptimalEntryProblem(NamedTuple):
                 raise TypeError(
                     f"continued_from needs PiecewiseLinear controls; got {type(s).__name__}"
                 )
+        flight = None
+        variables = {s.variable for s in (angle, bank, old_angle, old_bank)}
+        if len(variables) > 1 and not variables <= {"speed", "time"}:
+            raise ValueError(
+                f"continued_from maps between speed and time schedules only; got {variables}"
+            )
+        if len(variables) > 1:
+            traj = solve_exact(
+                self.planet, result.vehicle, self.entry, bank=result.bank, dense=4_001,
+                floor_altitude=self.floor_altitude, skip_altitude=self.exit_altitude,
+            )  # fmt: skip
+            flight = {"time": np.asarray(traj.time), "speed": np.asarray(traj.speed)}
 
         def onto(new, old):
-            return jnp.asarray(
-                np.interp(np.asarray(new.knots), np.asarray(old.knots), np.asarray(old.values))
-            )
+            knots, values = np.asarray(old.knots), np.asarray(old.values)
+            if flight is None or new.variable == old.variable:
+                return jnp.asarray(np.interp(np.asarray(new.knots), knots, values))
+            along = np.interp(flight[old.variable], knots, values)  # the control in flight
+            x = flight[new.variable]
+            order = np.argsort(x)
+            return jnp.asarray(np.interp(np.asarray(new.knots), x[order], along[order]))
 
         vehicle = eqx.tree_at(lambda v: v.aero.angle.values, self.vehicle, onto(angle, old_angle))
         return self._replace(
@@ -148,15 +187,18 @@ def shuttle_max_crossrange(
     bank_deg: tuple[float, float] = (-75.0, 0.0),
     heat_limit: float | None = None,
     heat_node_spacing: float = 20.0,
+    variable: str = "speed",
+    time_span: float = 2_300.0,
 ) -> OptimalEntryProblem:
     """Betts' Space Shuttle maximum-crossrange re-entry (see the module docstring).
 
     Arguments:
-        knots: speed knots of each control schedule (evenly spaced over 2,400-25,700 ft/s).
+        knots: the knots of each control schedule, evenly spaced in ``variable``.
         alpha_deg: the initial guess of the angle of attack [deg], at every knot (Betts'
             and dymos' 17.4 deg).
-        bank_deg: the initial bank angle [deg] at entry speed and at the final speed,
-            linear between (dymos' guess, -75 to 0 deg; negative turns north).
+        bank_deg: the initial bank angle [deg] at entry and at the last knot (the final
+            speed, or ``time_span``), linear between (dymos' guess, -75 to 0 deg;
+            negative turns north).
         heat_limit: an upper limit on Betts' wing leading-edge heat rate
             (:func:`shuttle_heat_rate`) [BTU/ft^2/s], a path constraint
             (:class:`~jaxentry.PathConstraint`) at nodes every ``heat_node_spacing``
@@ -165,6 +207,11 @@ def shuttle_max_crossrange(
             altitude is 400,000 ft (the flight may climb back above its entry). ``None``:
             no limit (the heat rate is still reported by the metrics).
         heat_node_spacing: the path constraint's node spacing [s].
+        variable: the controls' independent variable: ``"speed"`` (knots over 2,400-25,700
+            ft/s) or ``"time"`` (knots over 0 to ``time_span`` seconds, Betts' own; the
+            better choice with ``heat_limit``, see the module docstring).
+        time_span: the last time knot [s] with ``variable="time"``; past the end of the
+            flight a knot has no effect, before it the last value is held.
 
     Returns:
         An :class:`OptimalEntryProblem` in ft, slug, s: maximise ``final_latitude`` [rad]
@@ -179,15 +226,22 @@ def shuttle_max_crossrange(
         raise ValueError(f"heat_limit must be > 0 (BTU/ft^2/s) or None; got {heat_limit!r}")
     if not (np.isfinite(heat_node_spacing) and 0 < heat_node_spacing <= 1_000):
         raise ValueError(f"heat_node_spacing must be in (0, 1000] s; got {heat_node_spacing!r}")
+    if variable not in ("speed", "time"):
+        raise ValueError(f"variable must be 'speed' or 'time'; got {variable!r}")
+    if not (np.isfinite(time_span) and 500 <= time_span <= 10_000):
+        raise ValueError(f"time_span must be in [500, 10000] s; got {time_span!r}")
     planet = Planet(
         _RADIUS, _MU, Exponential(_RHO0, _SCALE_HEIGHT), standard_gravity=_G0
     )  # no rotation, no J2: Betts' model
-    speeds = np.linspace(2_400.0, 25_700.0, knots)
-    alpha = PiecewiseLinear(speeds, np.full(knots, np.deg2rad(alpha_deg)), variable="speed")
     start, end = bank_deg
-    bank = PiecewiseLinear(
-        speeds, np.deg2rad(np.linspace(end, start, knots)), variable="speed"
-    )  # values at increasing speed: the final bank first
+    if variable == "speed":
+        where = np.linspace(2_400.0, 25_700.0, knots)
+        banks = np.linspace(end, start, knots)  # values at increasing speed: the final first
+    else:
+        where = np.linspace(0.0, float(time_span), knots)
+        banks = np.linspace(start, end, knots)
+    alpha = PiecewiseLinear(where, np.full(knots, np.deg2rad(alpha_deg)), variable=variable)
+    bank = PiecewiseLinear(where, np.deg2rad(banks), variable=variable)
     vehicle = Vehicle(
         aero=AngleOfAttack(alpha, shuttle_aero),
         area_over_mass=_AREA * _G0 / _WEIGHT,
