@@ -126,14 +126,15 @@ def test_units_come_from_the_planet():
         jp.units_of(EARTH, "furlongs")
     # a heating model in its own units (Betts' Shuttle rate, BTU/(ft^2 s)): shown as given
     from jaxentry.plot._units import quantity
-    from jaxentry.problems import SHUTTLE_UNITS
 
-    assert quantity("peak_heat_rate", SHUTTLE_UNITS) == ("peak heat rate [BTU/(ft²·s)]", 1.0)
-    assert quantity("heat_load", SHUTTLE_UNITS) == ("heat load [BTU/ft²]", 1.0)
+    btu = jp.FT_SLUG_S_BTU
+
+    assert quantity("peak_heat_rate", btu) == ("peak heat rate [BTU/(ft²·s)]", 1.0)
+    assert quantity("heat_load", btu) == ("heat load [BTU/ft²]", 1.0)
     # ft-slug-s power per area is ft-lbf/(ft^2 s): 778.169 of them make one BTU/(ft^2 s)
     label, factor = quantity("peak_heat_rate", jp.FT_SLUG_S)
     assert label == "peak heat rate [BTU/(ft²·s)]" and abs(factor * 778.169262 - 1) < 1e-12
-    assert SHUTTLE_UNITS.altitude == jp.FT_SLUG_S.altitude
+    assert btu.altitude == jp.FT_SLUG_S.altitude
     assert jp.SI.with_heat(("MW/m²", 1e-6)).heat_load == jp.SI.heat_load
 
 

@@ -4,7 +4,6 @@ imported by ``import jaxentry``)."""
 
 from .studies import _optimal_entry_problems as _impl
 from .studies._optimal_entry_problems import (
-    SHUTTLE_UNITS,
     OptimalEntryProblem,
     shuttle_aero,
     shuttle_heat_rate,
@@ -18,5 +17,4 @@ __all__ = [
     "shuttle_max_crossrange",
     "shuttle_aero",
     "shuttle_heat_rate",
-    "SHUTTLE_UNITS",
 ]

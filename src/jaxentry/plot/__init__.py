@@ -23,7 +23,7 @@ from ._histories import histories, history_values
 from ._monte_carlo import monte_carlo_convergence, monte_carlo_hist, monte_carlo_scatter
 from ._series import series_convergence, series_errors
 from ._sweep import OUTCOME_STYLE, sweep_map
-from ._units import FT_SLUG_S, SI, Units, units_of
+from ._units import FT_SLUG_S, FT_SLUG_S_BTU, SI, Units, units_of
 
 __all__ = [
     "sweep_map",
@@ -40,5 +40,6 @@ __all__ = [
     "Units",
     "SI",
     "FT_SLUG_S",
+    "FT_SLUG_S_BTU",
     "units_of",
 ]

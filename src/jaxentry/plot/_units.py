@@ -18,7 +18,16 @@ import numpy as np
 from ..models._planet import Planet
 from ..models._planets import EARTH, EARTH_1963, MARS, TITAN, VENUS
 
-__all__ = ["Units", "SI", "FT_SLUG_S", "units_of", "quantity", "planet_name", "length_words"]
+__all__ = [
+    "Units",
+    "SI",
+    "FT_SLUG_S",
+    "FT_SLUG_S_BTU",
+    "units_of",
+    "quantity",
+    "planet_name",
+    "length_words",
+]
 
 #: ft.lbf per BTU (International Table BTU): ft-slug-s power per area -> BTU/(ft² s).
 _FT_LBF_PER_BTU = 778.169262
@@ -58,7 +67,7 @@ class Units:
         for a heating model whose output is not power per area in the user's units, e.g.
         Betts' Shuttle rate, printed in BTU/(ft²·s) in ft-slug-s problems
         (``FT_SLUG_S.with_heat(("BTU/(ft²·s)", 1.0), ("BTU/ft²", 1.0))``, which is
-        :data:`jaxentry.problems.SHUTTLE_UNITS`); pass it as a figure's ``units=``."""
+        :data:`FT_SLUG_S_BTU`); pass it as a figure's ``units=``."""
         return dataclasses.replace(
             self, heat_rate=rate, heat_load=self.heat_load if load is None else load
         )
@@ -97,6 +106,11 @@ FT_SLUG_S = Units(
     ballistic=("slug/ft²", 1.0),
     pressure=("lbf/ft²", 1.0),
 )
+
+#: ft-slug-s with the heat rate and load shown as given, for a heating model that returns
+#: BTU/(ft²·s) (Betts' Shuttle rate, :func:`jaxentry.problems.shuttle_heat_rate`)
+#: rather than ft-slug-s power per area: a figure's ``units=``.
+FT_SLUG_S_BTU = FT_SLUG_S.with_heat(("BTU/(ft²·s)", 1.0), ("BTU/ft²", 1.0))
 
 _SYSTEMS = {"si": SI, "ft-slug-s": FT_SLUG_S, "ft": FT_SLUG_S, "imperial": FT_SLUG_S}
 _G0 = ((9.80665, SI), (32.174049, FT_SLUG_S))

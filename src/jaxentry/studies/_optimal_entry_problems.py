@@ -36,7 +36,6 @@ from ..models._planet import Planet
 from ..models._programs import AngleOfAttack, PiecewiseLinear
 from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
-from ..plot._units import FT_SLUG_S
 from ..solvers._exact import solve_exact
 from ._optimise import (
     Constraint,
@@ -51,7 +50,6 @@ __all__ = [
     "shuttle_max_crossrange",
     "shuttle_aero",
     "shuttle_heat_rate",
-    "SHUTTLE_UNITS",
 ]
 
 # Betts' data (ft, slug, s, lb): Earth, atmosphere, vehicle
@@ -81,15 +79,10 @@ def shuttle_heat_rate(density: Any, speed: Any, alpha: Any) -> Any:
     The problem's vehicle carries it as its heating model
     (:class:`jaxentry.heating.AngleOfAttackHeating`), so the metrics' peak heat rate is
     this rate, in BTU/ft^2/s as printed (not ft-lbf/ft^2/s, the ft-slug-s power per
-    area): label figures of it with ``units=SHUTTLE_UNITS``."""
+    area): label figures of it with ``units=jaxentry.plot.FT_SLUG_S_BTU``."""
     a = jnp.rad2deg(alpha)
     q_a = _QA[0] + _QA[1] * a + _QA[2] * a**2 + _QA[3] * a**3
     return q_a * 17_700.0 * jnp.sqrt(density) * (1e-4 * speed) ** 3.07
-
-
-#: ft-slug-s figure units with the heat rate and load as given (BTU/(ft²·s), BTU/ft²), as
-#: :func:`shuttle_heat_rate` returns them: ``units=`` of :mod:`jaxentry.plot`'s figures.
-SHUTTLE_UNITS = FT_SLUG_S.with_heat(("BTU/(ft²·s)", 1.0), ("BTU/ft²", 1.0))
 
 
 def _alpha_values(aero: AngleOfAttack):
