@@ -1,5 +1,8 @@
 """Corridor benchmark: a corridor map (entry speeds x L/D), and the time per bound against a
-scipy bisection done one bound at a time (the way AMAT-like tools do it).
+scipy bisection done one bound at a time (the way AMAT-like tools do it), and against scipy's
+``brentq``. jaxentry runs the map with its default root find in the scan's cell (ITP), with
+the bisection it replaced (the largest bound difference between the two is reported), and
+with the 8th-order pair at rtol 1e-10 (scipy's tolerance) and 1e-12.
 
 Run once: ``python benchmarks/corridor.py [n_speeds n_ld]``. Writes
 benchmarks/results/corridor.json. The machine's 2 CPU cores were shared with other jobs.
@@ -18,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar
+from scipy.optimize import brentq, minimize_scalar
 
 import jaxentry as je
 from jaxentry import aero
@@ -74,9 +77,10 @@ def jax_map(n_speeds, n_ld, **options):
     )
 
 
-def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01):
-    """One bound (steepest entry within N_MAX, full lift up), bisection, DOP853 rtol 1e-10.
-    Each step flies 3 trajectories (the bracket's quarter points, AMAT-style)."""
+def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01, root_find="bisection"):
+    """One bound (steepest entry within N_MAX, full lift up), DOP853 rtol 1e-10: bisection,
+    each step flying 3 trajectories (the bracket's quarter points, AMAT-style), or
+    scipy's ``brentq`` (``root_find="brentq"``)."""
     R, mu = float(EARTH.radius), float(EARTH.mu)
     rho0, H = float(EARTH.atmosphere.rho0), float(EARTH.atmosphere.scale_height)
     am = 1.0 / BETA
@@ -114,6 +118,16 @@ def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01):
                              options=dict(xatol=1e-9 * max(b, 1.0)))  # fmt: skip
         return float(max(-pk.fun, load(sol.t[i]))) - N_MAX
 
+    if root_find == "brentq":
+        calls = []
+
+        def counted(g):
+            calls.append(g)
+            return peak_load(g)
+
+        # brentq's xtol is absolute: the bound to TOL_DEG, as the bisection's
+        root = brentq(counted, lo, hi, xtol=TOL_DEG, rtol=4 * np.finfo(float).eps)
+        return root, len(calls)
     a, b, n_traj = lo, hi, 0
     while b - a > TOL_DEG:
         pts = np.linspace(a, b, 5)[1:4]
@@ -131,30 +145,55 @@ def scipy_undershoot(v_e, ld, lo=-40.0, hi=-0.01):
     return 0.5 * (a + b), n_traj
 
 
+def _difference(c, ref):
+    return float(
+        max(
+            np.nanmax(np.abs(np.asarray(c.overshoot_deg) - np.asarray(ref.overshoot_deg))),
+            np.nanmax(np.abs(np.asarray(c.undershoot_deg) - np.asarray(ref.undershoot_deg))),
+        )
+    )
+
+
 def main():
     n_speeds = int(sys.argv[1]) if len(sys.argv) > 1 else 20
     n_ld = int(sys.argv[2]) if len(sys.argv) > 2 else 5
-    res, c, v, ld = jax_map(n_speeds, n_ld)
-    t0 = time.perf_counter()
-    g_sp, n_traj = scipy_undershoot(float(v[-1]), float(ld[-1]))
-    t_sp = time.perf_counter() - t0
-    res["scipy_bisection_one_bound"] = dict(
-        seconds=t_sp, trajectories=n_traj, undershoot_deg=g_sp,
-        jaxentry_undershoot_deg=float(c.undershoot_deg[-1]),
-        difference_deg=abs(g_sp - float(c.undershoot_deg[-1])),
-    )  # fmt: skip
-    res["speedup_per_bound_vs_scipy"] = t_sp / res["seconds_per_bound_warm"]
-    # the same map with the 8th-order pair, at rtol 1e-12 (more accurate than Tsit5 at
-    # 1e-10 on the metrics flight: benchmarks/metrics_flight.py)
-    res8, c8, _, _ = jax_map(n_speeds, n_ld, solver=diffrax.Dopri8(), rtol=1e-12, atol=1e-14)
-    res8["max_bound_difference_from_tsit5_deg"] = float(
-        max(
-            np.nanmax(np.abs(np.asarray(c8.overshoot_deg) - np.asarray(c.overshoot_deg))),
-            np.nanmax(np.abs(np.asarray(c8.undershoot_deg) - np.asarray(c.undershoot_deg))),
+    res, c, v, ld = jax_map(n_speeds, n_ld)  # the default: Tsit5, the ITP root find
+    scipy = {}
+    for method in ("bisection", "brentq"):
+        t0 = time.perf_counter()
+        g_sp, n_traj = scipy_undershoot(float(v[-1]), float(ld[-1]), root_find=method)
+        t_sp = time.perf_counter() - t0
+        scipy[method] = dict(
+            seconds=t_sp, trajectories=n_traj, undershoot_deg=g_sp,
+            jaxentry_undershoot_deg=float(c.undershoot_deg[-1]),
+            difference_deg=abs(g_sp - float(c.undershoot_deg[-1])),
+        )  # fmt: skip
+    res["scipy_bisection_one_bound"] = scipy["bisection"]
+    res["scipy_brentq_one_bound"] = scipy["brentq"]
+    t_sp = scipy["bisection"]["seconds"]
+
+    def ratios(r):
+        r["speedup_per_bound_vs_scipy"] = t_sp / r["seconds_per_bound_warm"]
+        r["speedup_per_bound_vs_scipy_brentq"] = (
+            scipy["brentq"]["seconds"] / r["seconds_per_bound_warm"]
         )
-    )
-    res8["speedup_per_bound_vs_scipy"] = t_sp / res8["seconds_per_bound_warm"]
-    res["dopri8_rtol_1e-12"] = res8
+
+    ratios(res)
+    # the algorithm before the ITP root find: the same scan, then bisection of the cell
+    res_b, c_b, _, _ = jax_map(n_speeds, n_ld, root_find="bisection")
+    res_b["max_bound_difference_from_itp_deg"] = _difference(c_b, c)
+    ratios(res_b)
+    res["bisection"] = res_b
+    # the 8th-order pair at the same rtol 1e-10 as scipy's DOP853 (fewer, longer steps:
+    # about half the cost of Tsit5 on these flights), and at rtol 1e-12
+    for key, kw in (
+        ("dopri8_rtol_1e-10", dict(solver=diffrax.Dopri8())),
+        ("dopri8_rtol_1e-12", dict(solver=diffrax.Dopri8(), rtol=1e-12, atol=1e-14)),
+    ):
+        res8, c8, _, _ = jax_map(n_speeds, n_ld, **kw)
+        res8["max_bound_difference_from_tsit5_deg"] = _difference(c8, c)
+        ratios(res8)
+        res[key] = res8
     res["settings"] = dict(tol_deg=TOL_DEG, rtol=RTOL, limit_g=N_MAX, ballistic_coefficient=BETA,
                            note="2 CPU cores shared with other agents' jobs; one run")  # fmt: skip
     res["device"] = str(jax.devices()[0]) + " / " + platform.processor()

@@ -7,7 +7,8 @@ bound), the nominal one, a heavier vehicle (a batch over ballistic coefficients)
 finite-difference neighbours of the nominal one in L/D and in the ballistic coefficient;
 and a batch of seven ballistic cases with a limit each, in a narrower bracket whose tolerance
 gives the same number of halvings (so the same kernel). The other is the plain bisection
-(``scan_points=2``, the algorithm before the scan) of both batches. The flights at and
+(``scan_points=2, root_find="bisection"``, the algorithm before the scan and the ITP root
+find) of both batches. The flights at and
 beside every bound, and the ballistic cases' residual on a fine grid, are checked by one
 independent vmapped ``metrics`` call.
 """
@@ -109,8 +110,9 @@ def ballistic_shared():
 def plain():
     """The plain bisection of the bracket (the algorithm before the scan): entry, aerocapture
     and ballistic batches."""
-    return (_corridor(scan_points=2), _corridor(kind="aerocapture", target_apoapsis=2000e3,
-            scan_points=2), _ballistic(scan_points=2))  # fmt: skip
+    kw = dict(scan_points=2, root_find="bisection")
+    return (_corridor(**kw), _corridor(kind="aerocapture", target_apoapsis=2000e3, **kw),
+            _ballistic(**kw))  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -270,7 +272,8 @@ def test_one_sign_change_gives_the_plain_bisection_result_to_1e_7_deg(
     entry, capture, ballistic, plain
 ):
     """Where the scan sees one sign change (or none), bounds and statuses are those of the
-    plain bisection of the whole bracket (the algorithm before the scan)."""
+    plain bisection of the whole bracket (the algorithm before the scan, and before the
+    ITP root find in the scan's cell) to 1e-7 deg."""
     n_one = 0
     for new, old in zip((entry, capture, ballistic), plain, strict=True):
         for bound in ("overshoot", "undershoot"):

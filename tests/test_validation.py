@@ -93,6 +93,21 @@ def test_traced_bad_input_gives_a_status_not_an_exception():
     assert list(np.asarray(st)) == expected
 
 
+def test_a_batched_entry_outside_vmap_says_how_to_batch():
+    """solve_exact and metrics fly one trajectory: an entry with a batch axis is refused
+    before tracing (it used to fail deep inside the solver, naming nothing), while the same
+    call under jax.vmap still runs."""
+    angles = np.deg2rad([-5.0, -6.0])
+    entry = je.EntryState(300e3, 30e3, angles)
+    calls = {"solve_exact": _solve, "metrics": lambda e: je.metrics(PLANET, VEHICLE, e)}
+    for name, call in calls.items():
+        message = rf"{name} flies one trajectory: entry.flight_path_angle must be a scalar"
+        with pytest.raises(ValueError, match=message + r"; got shape \(2,\).*jaxentry.sweep"):
+            call(entry)
+    st = jax.vmap(lambda g: _solve(je.EntryState(300e3, 30e3, g)).status)(angles)
+    assert list(np.asarray(st)) == [je.Status.REACHED] * 2
+
+
 VEH = je.Vehicle(area_over_mass=0.01, aero=je.aero.Constant(0.3, 1.2))
 
 

@@ -145,6 +145,21 @@ def limit_items(
     return [(r, v) for r, v in pairs if v is not None]
 
 
+def check_one_flight(entry, caller: str) -> None:
+    """Raise ``ValueError`` when an entry-state field has a batch axis: ``caller`` flies
+    one flight (a batch goes through ``jax.vmap`` or :func:`jaxentry.sweep`). Under
+    ``vmap`` the fields are 0-d, so this never fires inside a batched call."""
+    for name in type(entry).__dataclass_fields__:
+        shape = jnp.shape(getattr(entry, name))
+        if shape != ():
+            raise ValueError(
+                f"{caller} flies one trajectory: entry.{name} must be a scalar; got shape "
+                f"{shape}. For a batch, pass the same entry to jaxentry.sweep(planet, "
+                f"vehicle, entry) (1-D fields of one length, the others scalars) or "
+                f"jax.vmap over {caller}"
+            )
+
+
 def check(items: Iterable[Item]) -> None:
     """Raise ``ValueError`` for the first concrete value that breaks its rule."""
     for rule, value in items:

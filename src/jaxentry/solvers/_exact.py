@@ -18,7 +18,15 @@ from jaxtyping import Array, ArrayLike, Float
 
 from ..core._status import RUNNING, Status
 from ..core._validate import as_float, check_altitudes, check_increasing, concrete_array
-from ..core._validity import check, entry_items, finite_leaves, holds, planet_items, vehicle_items
+from ..core._validity import (
+    check,
+    check_one_flight,
+    entry_items,
+    finite_leaves,
+    holds,
+    planet_items,
+    vehicle_items,
+)
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
 from ..models._programs import AbstractSchedule
@@ -139,6 +147,7 @@ def solve_exact(
 
 
 def _check_inputs(planet, vehicle, entry, altitudes, times, limits: Limits) -> ResolvedLimits:
+    check_one_flight(entry, "solve_exact")
     check(entry_items(entry) + vehicle_items(vehicle) + planet_items(planet))
     resolved = limits.check(planet, entry)
     if altitudes is not None:

@@ -24,7 +24,7 @@ import diffrax
 from jaxtyping import ArrayLike, Float
 
 from ..core._status import NORMAL_END, Outcome
-from ..core._validity import check, entry_items, planet_items, vehicle_items
+from ..core._validity import check, check_one_flight, entry_items, planet_items, vehicle_items
 from ..equations._formulas import heat_rate, keplerian_apsides, load_factor
 from ..equations._problem import EntryProblem
 from ..models._planet import Planet
@@ -123,6 +123,7 @@ def metrics(
              interface_altitude=interface_altitude, min_speed=min_speed, max_time=max_time),
         "metrics",
     )  # fmt: skip
+    check_one_flight(entry, "metrics")
     check(entry_items(entry) + vehicle_items(vehicle) + planet_items(planet))
     resolved = lim.check(planet, entry)
     model = state_model(entry, bank, opts, planet.atmosphere)

@@ -5,8 +5,9 @@ flight computed by :func:`jaxentry.metrics` (the *residual*, feasible where <= 0
 
 * entry **overshoot** (shallow bound), flown full lift down: the capture margin (highest
   altitude after the first periapsis, or the exit orbit's Keplerian apoapsis, minus the
-  interface altitude). It is negative when captured and varies continuously across the
-  capture boundary, unlike the boolean "captured"; a skip that re-enters counts as not
+  interface altitude). It is negative when captured and, unlike the boolean "captured",
+  has a magnitude on either side of the capture boundary (a super-circular entry flown
+  lift down jumps there: see the cost below); a skip that re-enters counts as not
   captured (positive margin).
 * entry **undershoot** (the limit's bound), flown full lift up: the chosen limit metric
   (peak load factor, peak heat rate or heat load) minus its limit.
@@ -21,7 +22,8 @@ is first scanned on ``scan_points`` equally spaced angles spanning the bracket (
 included; one batched ``vmap``, the same points for every element and bound). Neighbouring
 points on opposite sides (f > 0 against f <= 0) are a *sign change*; their number is
 reported (``Corridor.overshoot_roots``, ``undershoot_roots``). The bound is the sign change
-its definition asks for, refined by bisection inside its grid cell to ``tol_deg``. The
+its definition asks for, narrowed inside its grid cell to ``tol_deg`` (``root_find``:
+the ITP method by default, or bisection; :mod:`._bracket`). The
 corridor being the interval of feasible entry angles adjacent to the overshoot:
 
 * entry overshoot (lift down): the **shallowest captured angle**, the sign change of the
@@ -55,16 +57,20 @@ within the limit; apoapsis at most the target). Several sign changes keep the st
 valid bound), with the counts and ``Corridor.several_roots`` to tell. The scan resolves
 sign changes at least a grid spacing, (shallow - steep) / (scan_points - 1), apart; closer
 ones can be missed (narrow the bracket or raise ``scan_points``), so a count is a lower
-bound. With one sign change the bound is a plain bisection's of the whole bracket (with
-``scan_points = 2**k + 1`` the grid holds that bisection's points after k halvings, so
-the two agree to rounding; ``scan_points=2`` is that bisection).
+bound. With one sign change the bound is that of a plain root find of the whole bracket
+(to within ``tol_deg``; with ``root_find="bisection"`` and ``scan_points = 2**k + 1``
+the grid holds a bisection's points after k halvings, so the two agree to rounding;
+``scan_points=2`` is that bisection).
 
 A solve that fails (for example an event root find at a tangency: an apex exactly at the
-interface) counts as infeasible (f = +inf), on the grid and in the bisection, so the bound
+interface) counts as infeasible (f = +inf), on the grid and in the root find, so the bound
 is then the nearest feasible angle that solved normally, within the tolerance of the
-failure. The work is the same for every element (``scan_points`` solves, then a fixed
-number of halvings of one cell), so that a ``vmap`` over a corridor map does no wasted
-iterations and a bracket without a sign change gives its own status instead of an error.
+failure. Each element costs ``scan_points`` solves, then at most n + 1 solves in its
+cell (n = log2(cell / tol_deg), bisection's count): about 6-12 where the residual is
+smooth (the limit bounds, aerocapture), n + 1 where it jumps (a super-circular entry's
+capture margin, whose apex climbs steeply to the interface, jumps by kilometres across
+the capture boundary); a ``vmap`` over a corridor map runs until its slowest element is
+done. A bracket without a sign change gives its own status instead of an error.
 Derivatives use the implicit function theorem, d gamma* / d p = -(df/dp) / (df/dgamma) at
 the root, with both partials from one reverse-mode pass through the solve (a custom VJP),
 so ``jax.grad`` of a bound or of the corridor width with respect to any float of the
@@ -100,6 +106,7 @@ from ..solvers._limits import Limits, resolve_limits
 from ..solvers._metrics_result import Metrics, check_pressure_outputs
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
+from ._bracket import bisect_cell, itp_cell
 from ._padding import pad_rows, padded_length
 from ._processes import gather_chunks, layout
 from ._sweep import batch_mask, split_batch
@@ -107,6 +114,7 @@ from ._sweep import batch_mask, split_batch
 __all__ = ["corridor", "Corridor", "CorridorLimit", "CorridorStatus", "LIMITS", "KINDS"]
 
 KINDS = ("entry", "aerocapture")
+ROOT_FINDS = ("itp", "bisection")  # how a bound's grid cell is narrowed
 
 
 @dataclasses.dataclass(frozen=True)
@@ -264,6 +272,7 @@ class _Spec(eqx.Module):
     options: SolverOptions = eqx.field(static=True)
     scan_points: int = eqx.field(static=True)
     n_iter: int = eqx.field(static=True)  # halvings of a grid cell
+    method: str = eqx.field(static=True, default="itp")  # the cell's root find
 
 
 class _Bound(eqx.Module):
@@ -308,8 +317,8 @@ def _residual(gamma, b: _Bound, spec: _Spec):
     return f, m.ok & ~jnp.isnan(f)
 
 
-def _bisect(b: _Bound, spec: _Spec):
-    """Scan the bracket, pick the sign change the definition asks for, bisect its cell."""
+def _find_bound(b: _Bound, spec: _Spec):
+    """Scan the bracket, pick the sign change the definition asks for, narrow its cell."""
     b = jax.lax.stop_gradient(b)
     n = spec.scan_points
     k = jnp.arange(n)
@@ -331,21 +340,13 @@ def _bisect(b: _Bound, spec: _Spec):
     )
     c_positive = positive[cell + 1]
 
-    def body(_, state):
-        a, c, f_a, f_c = state  # f(a) has the sign of f(cell's steep end), f(c) the other's
-        mid = 0.5 * (a + c)
-        f_mid, ok_mid = _residual(mid, b, spec)
-        f_mid = jnp.where(ok_mid, f_mid, jnp.inf)
-        towards_c = (f_mid > 0) == c_positive
-        return (
-            jnp.where(towards_c, a, mid),
-            jnp.where(towards_c, mid, c),
-            jnp.where(towards_c, f_a, f_mid),
-            jnp.where(towards_c, f_mid, f_c),
-        )
+    def fun(x):
+        f_x, ok_x = _residual(x, b, spec)
+        return jnp.where(ok_x, f_x, jnp.inf)  # a failed solve counts as infeasible
 
     state = (grid[cell], grid[cell + 1], f_grid[cell], f_grid[cell + 1])
-    a, c, f_a, f_c = jax.lax.fori_loop(0, spec.n_iter, body, state)
+    narrow = bisect_cell if spec.method == "bisection" else itp_cell
+    (a, c, f_a, f_c), _ = narrow(fun, state, c_positive, spec.n_iter)
     # report the feasible (f <= 0) end: captured, within the limit, apoapsis <= target
     gamma = jnp.where(c_positive, a, c)
     f = jnp.where(c_positive, f_a, f_c)
@@ -378,7 +379,7 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     # (open work); at the bound the two paths agree to ~1e-9
     # (a pressure limit stays on the fast kernel: the diffrax path has no pressure peaks)
     kernel = "fast" if spec.limit.name in _PRESSURE_LIMITS else "diffrax"
-    spec_d = _Spec(spec.limit, spec.options.replace(kernel=kernel), spec.scan_points, spec.n_iter)
+    spec_d = dataclasses.replace(spec, options=spec.options.replace(kernel=kernel))
 
     def f(gb):
         return _residual(gb[0], gb[1], spec_d)[0]
@@ -404,11 +405,11 @@ def _batched(f, inner_axes, n_extra: int):
 
 @eqx.filter_jit
 def _find_bounds(common, per_bound, spec: _Spec, inner_axes):
-    """The scan and bisection (no derivatives): its compilation is shared by plain and
+    """The scan and root find (no derivatives): its compilation is shared by plain and
     grad calls."""
 
     def one(c, p):
-        return _bisect(_Bound(*c, *p), spec)
+        return _find_bound(_Bound(*c, *p), spec)
 
     return _batched(one, inner_axes, 0)(common, per_bound)
 
@@ -424,7 +425,7 @@ def _attach_bounds(common, per_bound, gamma, spec: _Spec, inner_axes):
 
 
 def _solve_bounds(common, per_bound, spec: _Spec, inner_axes):
-    # Two compiled calls: the bisection sees no tracers of an outer jax.grad (it is run on
+    # Two compiled calls: the root find sees no tracers of an outer jax.grad (it is run on
     # stopped values, so it reuses the compilation of a plain call), and only the cheap
     # attachment is differentiated, its backward pass being one reverse-mode solve.
     found = _find_shared(
@@ -524,6 +525,7 @@ def corridor(
     bracket_deg: tuple[float, float] = (-40.0, -0.01),
     tol_deg: float = 1e-7,
     scan_points: int = 33,
+    root_find: str = "itp",
     in_axes: PyTree = (None, None, 0, 0),
     latitude: Float[ArrayLike, ""] | None = None,
     longitude: Float[ArrayLike, ""] | None = None,
@@ -560,7 +562,7 @@ def corridor(
       shallow end full lift up keeps the exit apoapsis above the target.
 
     Every bound is reported on the feasible (residual <= 0) side of its root, within
-    ``tol_deg``. With one sign change on the scan the result is that of a bisection of
+    ``tol_deg``. With one sign change on the scan the result is that of a root find of
     the whole bracket (to rounding with ``scan_points = 2**k + 1``).
 
     Arguments:
@@ -588,12 +590,18 @@ def corridor(
         bracket_deg: the flight-path angles [deg] searched, (steep, shallow). It is an
             array input of the compiled kernel: another bracket with the same number of
             halvings does not recompile.
-        tol_deg: bisection tolerance [deg]; the bound is within it of the exact root.
+        tol_deg: root-find tolerance [deg]; the bound is within it of the exact root.
         scan_points: number of equally spaced angles (>= 2, static) on which the residual
-            is scanned for sign changes before the bisection; sign changes at least
+            is scanned for sign changes before the root find; sign changes at least
             (shallow - steep) / (scan_points - 1) apart are resolved. Each bound costs
-            ``scan_points`` solves (one batched call) plus log2(cell / tol_deg) halvings
-            of the chosen cell; 2 is a plain bisection of the bracket's ends.
+            ``scan_points`` solves (one batched call) plus at most log2(cell / tol_deg)
+            + 1 in the chosen cell; 2 is a plain root find of the bracket's ends.
+        root_find: how the chosen cell is narrowed to ``tol_deg``: ``"itp"`` (default:
+            the ITP method, a safeguarded regula falsi that converges superlinearly on a
+            smooth residual, about 6-12 solves instead of bisection's 20, and never more
+            than one solve beyond bisection's count where the residual jumps) or
+            ``"bisection"`` (the fixed halvings of jaxentry 0.1). The
+            two give the same bound to within ``tol_deg``.
         in_axes: ``jax.vmap``-style prefix over ``(planet, vehicle, entry_altitude,
             entry_speed)``, entries 0 (batched, leading axis N; 0-d leaves broadcast) or
             None. The default batches altitude and speed: pass arrays of speeds for a
@@ -635,6 +643,8 @@ def corridor(
         raise ValueError(f"tol_deg must be > 0; got {tol_deg}")
     if isinstance(scan_points, bool) or not isinstance(scan_points, int) or scan_points < 2:
         raise ValueError(f"scan_points must be an int >= 2; got {scan_points!r}")
+    if root_find not in ROOT_FINDS:
+        raise ValueError(f"root_find must be one of {ROOT_FINDS}; got {root_find!r}")
     if kind == "entry":
         if limit_value is None:
             raise ValueError("limit_value must be given (> 0) for kind='entry'")
@@ -667,7 +677,7 @@ def corridor(
             "(a corridor's exit and interface are the entry altitude)"
         )
     n_iter = max(1, math.ceil(math.log2((hi - lo) / (scan_points - 1) / tol_deg)))
-    spec = _Spec(limit, options, scan_points, n_iter)
+    spec = _Spec(limit, options, scan_points, n_iter, root_find)
 
     frame, frame_batched = _frame(latitude, longitude, heading)
     inputs = (planet, vehicle, as_float(entry_altitude), as_float(entry_speed), frame)
