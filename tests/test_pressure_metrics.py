@@ -66,12 +66,21 @@ def test_the_pressure_peak_where_it_parts_from_the_load_peak_is_the_sampled_maxi
     np.testing.assert_allclose(float(c.g(m)), (float(m.peak_dynamic_pressure) - 5e3) / 5e3)
 
 
+def _twice_peak_q(m):
+    return 2.0 * m.peak_dynamic_pressure
+
+
 def test_the_diffrax_path_flags_its_missing_pressure_peaks_and_studies_refuse_them():
     m = je.metrics(EARTH, VEHICLE, ENTRY, kernel="diffrax")
     assert m.ok and not bool(m.pressure_peaks) and np.isnan(float(m.peak_dynamic_pressure))
-    with pytest.raises(ValueError, match="limit .*peak_dynamic_pressure.* needs the fast kernel"):
+    with pytest.raises(ValueError, match="limit 'dynamic_pressure' .* needs the fast kernel"):
         je.corridor(EARTH, VEHICLE, 120e3, 7_500.0, limit="dynamic_pressure",
                     limit_value=1e4, kernel="diffrax")  # fmt: skip
+    # a user's limit on a pressure peak says so, and is refused the same way
+    mine = je.CorridorLimit("q_times_two", _twice_peak_q, needs_fast_kernel=True)
+    with pytest.raises(ValueError, match="limit 'q_times_two' .* needs the fast kernel"):
+        je.corridor(EARTH, VEHICLE, 120e3, 7_500.0, limit=mine, limit_value=2e4,
+                    kernel="diffrax")  # fmt: skip
     with pytest.raises(ValueError, match="outputs .* needs the fast kernel"):
         je.sensitivities(EARTH, VEHICLE, ENTRY, parameters=["entry.speed"],
                          outputs=["peak_stagnation_pressure"], kernel="diffrax")  # fmt: skip
@@ -114,3 +123,21 @@ def test_a_corridor_bounded_by_the_dynamic_pressure():
                     limit_value=limit * je.stagnation_pressure(1.0, np.sqrt(2.0)),
                     tol_deg=1e-8, kernel="fast")  # fmt: skip
     np.testing.assert_allclose(np.asarray(s.undershoot), steep, atol=1e-8)
+    # a user's CorridorLimit on the pressure peak (needs_fast_kernel): the same bound, and
+    # its implicit derivative taken on the fast kernel (the diffrax path has no peak: it
+    # would give a zero derivative), equal to the built-in's and to a central difference
+    mine = je.CorridorLimit("q_times_two", _twice_peak_q, needs_fast_kernel=True)
+
+    def bound(lim, limit_name, scale):
+        return je.corridor(EARTH, VEHICLE, 120e3, speeds[1], limit=limit_name,
+                           limit_value=scale * lim, tol_deg=1e-8,
+                           kernel="fast").undershoot  # fmt: skip
+
+    np.testing.assert_allclose(float(bound(limit, mine, 2.0)), steep[1], atol=1e-9)
+    d_builtin = float(jax.grad(lambda x: bound(x, "dynamic_pressure", 1.0))(limit))
+    d_mine = float(jax.grad(lambda x: bound(x, mine, 2.0))(limit))
+    h = 50.0  # Pa
+    central = (float(bound(limit + h, mine, 2.0)) - float(bound(limit - h, mine, 2.0))) / (2 * h)
+    assert d_builtin < 0  # a higher limit lets the vehicle enter steeper
+    np.testing.assert_allclose(d_mine, d_builtin, rtol=1e-6)
+    np.testing.assert_allclose(d_mine, central, rtol=1e-4)

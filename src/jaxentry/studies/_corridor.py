@@ -103,7 +103,7 @@ from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._flight import fly
 from ..solvers._limits import Limits, resolve_limits
-from ..solvers._metrics_result import Metrics, check_pressure_outputs
+from ..solvers._metrics_result import Metrics
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
 from ._bracket import bisect_cell, itp_cell
@@ -131,6 +131,10 @@ class CorridorLimit:
         needs_nose_radius: the metric is a heating output (``vehicle.nose_radius`` or a
             ``vehicle.heating`` model required).
         unit: of the limit value, for documentation (e.g. ``"g"``, ``"W/m^2 in SI"``).
+        needs_fast_kernel: the metric reads an output only the fast kernel computes (the
+            pressure peaks: ``Metrics.peak_dynamic_pressure``,
+            ``peak_stagnation_pressure``); ``corridor`` then refuses ``kernel="diffrax"``
+            before compiling, and takes the bound's derivative on the fast kernel too.
     """
 
     name: str
@@ -138,6 +142,7 @@ class CorridorLimit:
     grows_steeper: bool = True
     needs_nose_radius: bool = False
     unit: str = ""
+    needs_fast_kernel: bool = False
 
 
 def _peak_load(m: Metrics) -> Array:
@@ -167,16 +172,13 @@ LIMIT_TABLE = {
         CorridorLimit("load_factor", _peak_load, True, False, "Earth g"),
         CorridorLimit("heat_rate", _peak_heat_rate, True, True, "W/m^2 in SI"),
         CorridorLimit("heat_load", _heat_load, False, True, "J/m^2 in SI"),
-        CorridorLimit("dynamic_pressure", _peak_dynamic_pressure, True, False, "Pa in SI"),
-        CorridorLimit("stagnation_pressure", _peak_stagnation_pressure, True, False, "Pa in SI"),
+        CorridorLimit("dynamic_pressure", _peak_dynamic_pressure, True, False, "Pa in SI", True),
+        CorridorLimit(
+            "stagnation_pressure", _peak_stagnation_pressure, True, False, "Pa in SI", True
+        ),
     )
 }
 LIMITS = tuple(LIMIT_TABLE)
-#: the built-in limits on a pressure peak (the fast kernel's), with their Metrics field
-_PRESSURE_LIMITS = {
-    "dynamic_pressure": "peak_dynamic_pressure",
-    "stagnation_pressure": "peak_stagnation_pressure",
-}
 
 
 class Corridor(eqx.Module):
@@ -377,8 +379,9 @@ def _attach_bwd(residuals, g_out, perturbed, b, gamma, spec):
     # the residual's derivative on the diffrax path: the fast kernel's reverse mode gives
     # non-finite derivatives for some leaves of a capture margin stopped at an apex
     # (open work); at the bound the two paths agree to ~1e-9
-    # (a pressure limit stays on the fast kernel: the diffrax path has no pressure peaks)
-    kernel = "fast" if spec.limit.name in _PRESSURE_LIMITS else "diffrax"
+    # (a limit that needs the fast kernel stays on it: the diffrax path has no pressure
+    # peaks)
+    kernel = "fast" if spec.limit.needs_fast_kernel else "diffrax"
     spec_d = dataclasses.replace(spec, options=spec.options.replace(kernel=kernel))
 
     def f(gb):
@@ -663,9 +666,12 @@ def corridor(
     check_positive("entry_speed", entry_speed, unit="(length/time)")
     check_range("entry_altitude", entry_altitude, 0.0, np.inf, lo_open=True)
     options = resolve_options(options, option_kwargs, "corridor")
-    if kind == "entry":
-        asked = [_PRESSURE_LIMITS[limit.name]] if limit.name in _PRESSURE_LIMITS else []
-        check_pressure_outputs(asked, options.use_fast_kernel, "limit")
+    if kind == "entry" and limit.needs_fast_kernel and not options.use_fast_kernel:
+        raise ValueError(
+            f"limit {limit.name!r} (needs_fast_kernel=True) needs the fast kernel "
+            "(options=SolverOptions(kernel='fast') or kernel='auto'): the diffrax path "
+            "finds no pressure peaks"
+        )
     lim = resolve_limits(
         limits,
         dict(floor_altitude=floor_altitude, min_speed=min_speed, max_time=max_time),
