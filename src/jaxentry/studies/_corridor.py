@@ -67,10 +67,11 @@ interface) counts as infeasible (f = +inf), on the grid and in the root find, so
 is then the nearest feasible angle that solved normally, within the tolerance of the
 failure. Each element costs ``scan_points`` solves, then at most n + 1 solves in its
 cell (n = log2(cell / tol_deg), bisection's count): about 6-12 where the residual is
-smooth (the limit bounds, aerocapture), n + 1 where it jumps (a super-circular entry's
-capture margin, whose apex climbs steeply to the interface, jumps by kilometres across
-the capture boundary); a ``vmap`` over a corridor map runs until its slowest element is
-done. A bracket without a sign change gives its own status instead of an error.
+smooth (a peak load), n + 1 where it jumps (a super-circular entry's capture margin
+jumps by metres to hundreds of kilometres at the capture boundary) or is so steep that the solve's
+error shows (an aerocapture apoapsis, often); a ``vmap`` over a corridor map runs until
+its slowest element is done. A bracket without a sign change gives its own status
+instead of an error.
 Derivatives use the implicit function theorem, d gamma* / d p = -(df/dp) / (df/dgamma) at
 the root, with both partials from one reverse-mode pass through the solve (a custom VJP),
 so ``jax.grad`` of a bound or of the corridor width with respect to any float of the
