@@ -9,7 +9,13 @@ from jaxtyping import Array, Bool, Float, Int
 from ..core._display import result_repr, table_columns, to_pandas
 from ..core._status import NORMAL_END, Outcome, Status, outcome_message, status_message
 
-__all__ = ["Metrics", "Metrics3D", "PRESSURE_FIELDS", "check_pressure_outputs"]
+__all__ = [
+    "Metrics",
+    "Metrics3D",
+    "PRESSURE_FIELDS",
+    "check_pressure_outputs",
+    "require_fast_kernel",
+]
 
 #: The fields only the fast kernel computes (NaN on the diffrax path, ``pressure_peaks``).
 PRESSURE_FIELDS = (
@@ -21,15 +27,21 @@ PRESSURE_FIELDS = (
 )
 
 
-def check_pressure_outputs(names, use_fast_kernel: bool, argument: str) -> None:
-    """Raise ``ValueError`` (naming ``argument``) if ``names`` ask for a pressure output
-    of a flight that runs on the diffrax path, which has none (before compiling)."""
-    asked = [n for n in names if n in PRESSURE_FIELDS]
-    if asked and not use_fast_kernel:
+def require_fast_kernel(what: str, use_fast_kernel: bool) -> None:
+    """Raise ``ValueError`` (naming ``what``) if a flight that needs the pressure outputs
+    runs on the diffrax path, which has none (before compiling)."""
+    if not use_fast_kernel:
         raise ValueError(
-            f"{argument} {asked} needs the fast kernel (options=SolverOptions(kernel='fast') "
+            f"{what} needs the fast kernel (options=SolverOptions(kernel='fast') "
             "or kernel='auto'): the diffrax path finds no pressure peaks"
         )
+
+
+def check_pressure_outputs(names, use_fast_kernel: bool, argument: str) -> None:
+    """:func:`require_fast_kernel` if ``names`` ask for a pressure output."""
+    asked = [n for n in names if n in PRESSURE_FIELDS]
+    if asked:
+        require_fast_kernel(f"{argument} {asked}", use_fast_kernel)
 
 
 class Metrics(eqx.Module):

@@ -23,8 +23,8 @@ included; one batched ``vmap``, the same points for every element and bound). Ne
 points on opposite sides (f > 0 against f <= 0) are a *sign change*; their number is
 reported (``Corridor.overshoot_roots``, ``undershoot_roots``). The bound is the sign change
 its definition asks for, narrowed inside its grid cell to ``tol_deg`` (``root_find``:
-the ITP method by default, or bisection; :mod:`._bracket`). The
-corridor being the interval of feasible entry angles adjacent to the overshoot:
+the ITP method by default, or bisection; :mod:`._bracket`). The corridor being the
+interval of feasible entry angles adjacent to the overshoot:
 
 * entry overshoot (lift down): the **shallowest captured angle**, the sign change of the
   capture margin nearest the shallow end of the bracket; shallower, up to the shallow end
@@ -68,10 +68,10 @@ is then the nearest feasible angle that solved normally, within the tolerance of
 failure. Each element costs ``scan_points`` solves, then at most n + 1 solves in its
 cell (n = log2(cell / tol_deg), bisection's count): about 6-12 where the residual is
 smooth (a peak load), n + 1 where it jumps (a super-circular entry's capture margin
-jumps by metres to hundreds of kilometres at the capture boundary) or is so steep that the solve's
-error shows (an aerocapture apoapsis, often); a ``vmap`` over a corridor map runs until
-its slowest element is done. A bracket without a sign change gives its own status
-instead of an error.
+jumps by metres to hundreds of kilometres at the capture boundary) or is so steep that
+the solve's error shows (an aerocapture apoapsis, often); a ``vmap`` over a corridor
+map runs until its slowest element is done. A bracket without a sign change gives its
+own status instead of an error.
 Derivatives use the implicit function theorem, d gamma* / d p = -(df/dp) / (df/dgamma) at
 the root, with both partials from one reverse-mode pass through the solve (a custom VJP),
 so ``jax.grad`` of a bound or of the corridor width with respect to any float of the
@@ -104,7 +104,7 @@ from ..models._state_3d import EntryState3D
 from ..models._vehicle import Vehicle
 from ..solvers._flight import fly
 from ..solvers._limits import Limits, resolve_limits
-from ..solvers._metrics_result import Metrics
+from ..solvers._metrics_result import Metrics, require_fast_kernel
 from ..solvers._options import SolverOptions, resolve_options
 from ..solvers._state_model import ThreeDOF
 from ._bracket import bisect_cell, itp_cell
@@ -604,8 +604,8 @@ def corridor(
             the ITP method, a safeguarded regula falsi that converges superlinearly on a
             smooth residual, about 6-12 solves instead of bisection's 20, and never more
             than one solve beyond bisection's count where the residual jumps) or
-            ``"bisection"`` (the fixed halvings of jaxentry 0.1). The
-            two give the same bound to within ``tol_deg``.
+            ``"bisection"`` (the fixed halvings of jaxentry 0.1). The two give the same
+            bound to within ``tol_deg``.
         in_axes: ``jax.vmap``-style prefix over ``(planet, vehicle, entry_altitude,
             entry_speed)``, entries 0 (batched, leading axis N; 0-d leaves broadcast) or
             None. The default batches altitude and speed: pass arrays of speeds for a
@@ -667,11 +667,9 @@ def corridor(
     check_positive("entry_speed", entry_speed, unit="(length/time)")
     check_range("entry_altitude", entry_altitude, 0.0, np.inf, lo_open=True)
     options = resolve_options(options, option_kwargs, "corridor")
-    if kind == "entry" and limit.needs_fast_kernel and not options.use_fast_kernel:
-        raise ValueError(
-            f"limit {limit.name!r} (needs_fast_kernel=True) needs the fast kernel "
-            "(options=SolverOptions(kernel='fast') or kernel='auto'): the diffrax path "
-            "finds no pressure peaks"
+    if kind == "entry" and limit.needs_fast_kernel:
+        require_fast_kernel(
+            f"limit {limit.name!r} (needs_fast_kernel=True)", options.use_fast_kernel
         )
     lim = resolve_limits(
         limits,
